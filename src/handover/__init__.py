@@ -1,0 +1,1 @@
+"""Reactive human-to-robot handover: the ROS-free core of the ``handover`` package."""

@@ -1,0 +1,108 @@
+"""The handover state machine (thesis Algorithms 1 and 6, SPEC 3).
+
+A pure transition table: ``step(state, event)`` returns the next state, and every
+(state, event) pair not in the table leaves the state unchanged. The variants of the thesis
+are parameters of the table, not copies of it:
+
+- ``reaching``: the occlusion-aware Algorithm 6, where ``near_target`` moves MOVING to
+  REACHING and perception updates are ignored until ``target_reached``;
+- ``keep_reaching``: experiments 2 and 3, where ``target_reached`` goes back to TRACKING so
+  the arm keeps following the hand instead of grasping.
+"""
+
+from __future__ import annotations
+
+import enum
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+
+class State(str, enum.Enum):
+    """States published on ``/state`` (their names are the message text)."""
+
+    STOPPED = "STOPPED"
+    IDLE = "IDLE"
+    NO_OBJECT = "NO_OBJECT"
+    TRACKING = "TRACKING"
+    MOVING = "MOVING"
+    REACHING = "REACHING"
+    MOVING_DOWN = "MOVING_DOWN"
+
+
+class Event(str, enum.Enum):
+    """Events on ``/event``: those that drive the table and those the nodes exchange."""
+
+    START = "start"
+    HAND_SEEN = "hand_seen"
+    HAND_LOST = "hand_lost"
+    OBJECT_SEEN = "object_seen"
+    OBJECT_LOST = "object_lost"
+    MOTION_STARTED = "motion_started"
+    HAND_MOVED = "hand_moved"
+    NEAR_TARGET = "near_target"
+    TARGET_REACHED = "target_reached"
+    MOVING_AWAY_TO_HOME = "moving_away_to_home"
+    END = "end"
+
+
+S, E = State, Event
+
+# Algorithm 1: the transitions shared by every variant.
+_BASE: dict[tuple[State, Event], State] = {
+    (S.STOPPED, E.START): S.IDLE,
+    (S.IDLE, E.HAND_SEEN): S.NO_OBJECT,
+    (S.NO_OBJECT, E.HAND_LOST): S.IDLE,
+    (S.NO_OBJECT, E.OBJECT_SEEN): S.TRACKING,
+    (S.TRACKING, E.OBJECT_LOST): S.NO_OBJECT,
+    (S.TRACKING, E.HAND_LOST): S.IDLE,
+    (S.TRACKING, E.MOTION_STARTED): S.MOVING,
+    (S.MOVING, E.HAND_MOVED): S.TRACKING,
+    (S.MOVING, E.TARGET_REACHED): S.MOVING_DOWN,
+    (S.MOVING_DOWN, E.START): S.IDLE,
+}
+
+# Algorithm 6: the occlusion-aware REACHING state.
+_REACHING: dict[tuple[State, Event], State] = {
+    (S.MOVING, E.NEAR_TARGET): S.REACHING,
+    (S.REACHING, E.TARGET_REACHED): S.MOVING_DOWN,
+}
+
+
+def transition_table(reaching: bool, keep_reaching: bool) -> dict[tuple[State, Event], State]:
+    """The table of one variant; keep-reaching redirects every target_reached to TRACKING."""
+    table = dict(_BASE)
+    if reaching:
+        table.update(_REACHING)
+    if keep_reaching:
+        for key in table:
+            if key[1] is E.TARGET_REACHED:
+                table[key] = S.TRACKING
+    return table
+
+
+def parse_event(text: str) -> Event | None:
+    """The Event named by a ``/event`` message, or None for text no node should send."""
+    try:
+        return Event(text.strip())
+    except ValueError:
+        return None
+
+
+@dataclass
+class StateMachine:
+    """The current state plus the variant's table; ``handle`` says whether it changed."""
+
+    table: Mapping[tuple[State, Event], State]
+    state: State = State.STOPPED
+
+    @classmethod
+    def from_config(cls, reaching: bool, keep_reaching: bool) -> StateMachine:
+        return cls(transition_table(reaching, keep_reaching))
+
+    def handle(self, event: Event) -> bool:
+        """Apply one event; True when the state changed (only then is it published)."""
+        nxt = self.table.get((self.state, event), self.state)
+        if nxt is self.state:
+            return False
+        self.state = nxt
+        return True

@@ -1,0 +1,111 @@
+"""Message <-> numpy conversions (the one place that knows message layouts).
+
+cv_bridge is compiled against numpy 1 and breaks under the venv's numpy 2 (PLATFORM.md),
+so images are converted here by hand; it is a few lines per encoding.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from geometry_msgs.msg import Pose, Transform
+from sensor_msgs.msg import CameraInfo, Image
+
+from handover.camera import Intrinsics
+from handover.geometry import matrix_to_quaternion, quaternion_to_matrix
+
+_COLOUR = {"rgb8": (np.uint8, 3), "bgr8": (np.uint8, 3), "mono8": (np.uint8, 1)}
+_DEPTH_SCALE = {"16UC1": (np.uint16, 0.001), "mono16": (np.uint16, 0.001), "32FC1": (np.float32, 1.0)}
+
+
+class EncodingError(ValueError):
+    """An image whose encoding or size the pipeline cannot use."""
+
+
+def _array(msg: Image, dtype: type, channels: int) -> np.ndarray:
+    itemsize = np.dtype(dtype).itemsize
+    row = msg.width * channels * itemsize
+    if msg.step < row or len(msg.data) < msg.step * msg.height:
+        raise EncodingError(f"{msg.encoding} image {msg.width}x{msg.height} has step {msg.step} and {len(msg.data)} bytes")
+    buf = np.frombuffer(msg.data, dtype=np.uint8, count=msg.step * msg.height).reshape(msg.height, msg.step)
+    arr = buf[:, :row].view(np.dtype(dtype).newbyteorder(">" if msg.is_bigendian else "<"))
+    return arr.reshape(msg.height, msg.width, channels) if channels > 1 else arr.reshape(msg.height, msg.width)
+
+
+def image_to_rgb(msg: Image) -> np.ndarray:
+    """A colour image as an HxWx3 uint8 RGB array (rgb8, bgr8 or mono8 in)."""
+    if msg.encoding not in _COLOUR:
+        raise EncodingError(f"colour encoding {msg.encoding!r} not supported (rgb8, bgr8, mono8)")
+    dtype, channels = _COLOUR[msg.encoding]
+    arr = _array(msg, dtype, channels)
+    if msg.encoding == "bgr8":
+        arr = arr[..., ::-1]
+    elif msg.encoding == "mono8":
+        arr = np.repeat(arr[..., None], 3, axis=2)
+    return np.ascontiguousarray(arr)
+
+
+def image_to_depth_m(msg: Image) -> np.ndarray:
+    """A depth image as HxW float32 metres; missing pixels (0, NaN) become 0."""
+    if msg.encoding not in _DEPTH_SCALE:
+        raise EncodingError(f"depth encoding {msg.encoding!r} not supported (16UC1 mm, 32FC1 m)")
+    dtype, scale = _DEPTH_SCALE[msg.encoding]
+    depth = _array(msg, dtype, 1).astype(np.float32) * np.float32(scale)
+    depth[~np.isfinite(depth)] = 0.0
+    return depth
+
+
+def rgb_to_image(rgb: np.ndarray, header=None, encoding: str = "rgb8") -> Image:
+    """An HxWx3 uint8 RGB array as an Image (rgb8, or bgr8 with the channels swapped)."""
+    arr = np.ascontiguousarray(rgb[..., ::-1] if encoding == "bgr8" else rgb, dtype=np.uint8)
+    return _image(arr, encoding, 3, header)
+
+
+def depth_to_image(depth: np.ndarray, header=None) -> Image:
+    """Depth as an Image: uint16 arrays as 16UC1 millimetres, float arrays as 32FC1 metres."""
+    if depth.dtype == np.uint16:
+        return _image(np.ascontiguousarray(depth), "16UC1", 1, header)
+    return _image(np.ascontiguousarray(depth, dtype=np.float32), "32FC1", 1, header)
+
+
+def _image(arr: np.ndarray, encoding: str, channels: int, header) -> Image:
+    msg = Image()
+    if header is not None:
+        msg.header = header
+    msg.height, msg.width = arr.shape[:2]
+    msg.encoding = encoding
+    msg.is_bigendian = 0
+    msg.step = msg.width * channels * arr.dtype.itemsize
+    msg.data = arr.tobytes()
+    return msg
+
+
+def intrinsics(msg: CameraInfo) -> Intrinsics:
+    """The pinhole intrinsics of a CameraInfo (K and size)."""
+    return Intrinsics.from_k(msg.width, msg.height, msg.K)
+
+
+def pose_to_matrix(pose: Pose) -> np.ndarray:
+    """A geometry_msgs/Pose as a 4x4 homogeneous matrix."""
+    m = np.eye(4)
+    q = pose.orientation
+    m[:3, :3] = quaternion_to_matrix((q.x, q.y, q.z, q.w))
+    m[:3, 3] = (pose.position.x, pose.position.y, pose.position.z)
+    return m
+
+
+def transform_to_matrix(tf: Transform) -> np.ndarray:
+    """A geometry_msgs/Transform as a 4x4 homogeneous matrix."""
+    m = np.eye(4)
+    q = tf.rotation
+    m[:3, :3] = quaternion_to_matrix((q.x, q.y, q.z, q.w))
+    m[:3, 3] = (tf.translation.x, tf.translation.y, tf.translation.z)
+    return m
+
+
+def matrix_to_pose(m: np.ndarray) -> Pose:
+    """A 4x4 homogeneous matrix as a geometry_msgs/Pose."""
+    pose = Pose()
+    pose.position.x, pose.position.y, pose.position.z = (float(v) for v in m[:3, 3])
+    q = matrix_to_quaternion(m[:3, :3])
+    pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w = (float(v) for v in q)
+    return pose
