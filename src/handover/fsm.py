@@ -17,7 +17,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 
-class State(str, enum.Enum):
+class State(enum.StrEnum):
     """States published on ``/state`` (their names are the message text)."""
 
     STOPPED = "STOPPED"
@@ -29,7 +29,7 @@ class State(str, enum.Enum):
     MOVING_DOWN = "MOVING_DOWN"
 
 
-class Event(str, enum.Enum):
+class Event(enum.StrEnum):
     """Events on ``/event``: those that drive the table and those the nodes exchange."""
 
     START = "start"

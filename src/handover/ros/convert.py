@@ -25,7 +25,8 @@ def _array(msg: Image, dtype: type, channels: int) -> np.ndarray:
     itemsize = np.dtype(dtype).itemsize
     row = msg.width * channels * itemsize
     if msg.step < row or len(msg.data) < msg.step * msg.height:
-        raise EncodingError(f"{msg.encoding} image {msg.width}x{msg.height} has step {msg.step} and {len(msg.data)} bytes")
+        size = f"{msg.width}x{msg.height}"
+        raise EncodingError(f"{msg.encoding} image {size} has step {msg.step} and {len(msg.data)} bytes")
     buf = np.frombuffer(msg.data, dtype=np.uint8, count=msg.step * msg.height).reshape(msg.height, msg.step)
     arr = buf[:, :row].view(np.dtype(dtype).newbyteorder(">" if msg.is_bigendian else "<"))
     return arr.reshape(msg.height, msg.width, channels) if channels > 1 else arr.reshape(msg.height, msg.width)
