@@ -1,0 +1,26 @@
+cmake_minimum_required(VERSION 3.0.2)
+project(handover)
+
+find_package(catkin REQUIRED COMPONENTS geometry_msgs message_generation std_msgs)
+
+catkin_python_setup()
+
+add_message_files(FILES BoundingBox3DStamped.msg Keypoints2D.msg PoseStampedTyped.msg)
+generate_messages(DEPENDENCIES geometry_msgs std_msgs)
+
+catkin_package(CATKIN_DEPENDS geometry_msgs message_runtime std_msgs)
+
+# Every file in nodes/ is an executable node (no .py suffix); catkin wraps them so that they
+# run with the interpreter the workspace was configured with (the venv's, see scripts/setup.sh).
+file(GLOB HANDOVER_NODES RELATIVE ${PROJECT_SOURCE_DIR} nodes/*)
+catkin_install_python(PROGRAMS ${HANDOVER_NODES} DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+
+install(DIRECTORY config launch rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+
+if(CATKIN_ENABLE_TESTING)
+  find_package(rostest REQUIRED)
+  file(GLOB HANDOVER_GRAPH_TESTS RELATIVE ${PROJECT_SOURCE_DIR} test/graph/*.test)
+  foreach(graph_test ${HANDOVER_GRAPH_TESTS})
+    add_rostest(${graph_test})
+  endforeach()
+endif()

@@ -1,0 +1,92 @@
+#!/usr/bin/env bash
+# One set-up path for the README, the tests and CI. Idempotent: each step checks a stamp and
+# does nothing (and prints nothing) when its inputs have not changed.
+#   ws/venv         Python venv over Debian's ROS (pinned: requirements.txt)
+#   ws/models       the MediaPipe HandLandmarker bundle, built from the mediapipe 0.10.21 wheel
+#   ws/share        a package.xml shim so rviz finds the Panda meshes (PLATFORM.md)
+#   ws/src,devel    the catkin workspace holding this repository
+#   ws/env.sh       the one file to source
+set -euo pipefail
+ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+WS="$ROOT/ws"
+VENV="$WS/venv"
+STAMPS="$WS/stamps"
+mkdir -p "$STAMPS"
+# catkin and catkin_lint must not look into the venv and the build folders
+touch "$WS/CATKIN_IGNORE"
+say() { printf 'setup: %s\n' "$*"; }
+LOG="$WS/setup.log"
+# Run a noisy step quietly; show its output only when it fails.
+quiet() { "$@" >"$LOG" 2>&1 || { tail -n 40 "$LOG"; say "failed: $*"; exit 1; }; }
+stamp_ok() { [ -f "$STAMPS/$1" ] && [ "$(cat "$STAMPS/$1")" = "$2" ]; }
+digest() { cat "$@" 2>/dev/null | sha256sum | cut -c1-16; }
+
+# 1. Debian packages
+mapfile -t PKGS < <(grep -v '^\s*#' "$ROOT/deps/debian.txt" | sed '/^\s*$/d')
+missing=$(dpkg-query -W -f='${Status} ${Package}\n' "${PKGS[@]}" 2>/dev/null | awk '$3 == "installed" {print $4}' \
+  | sort | comm -13 - <(printf '%s\n' "${PKGS[@]}" | sort) || true)
+if [ -n "$missing" ]; then
+  say "installing Debian packages: $(echo $missing)"
+  SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO=sudo
+  quiet $SUDO apt-get update -qq
+  quiet $SUDO env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $missing
+fi
+
+# 2. The venv (Debian's python so rospy is visible; pip's numpy/open3d/pin/ompl on top)
+req=$(digest "$ROOT/requirements.txt")
+if [ ! -x "$VENV/bin/python3" ] || ! stamp_ok venv "$req"; then
+  say "creating the Python venv (pinned requirements, about a minute)"
+  [ -x "$VENV/bin/python3" ] || /usr/bin/python3 -m venv --system-site-packages "$VENV"
+  quiet "$VENV/bin/pip" install -q --disable-pip-version-check -r "$ROOT/requirements.txt"
+  echo "$req" > "$STAMPS/venv"
+fi
+
+# 3. The MediaPipe hand bundle (the current mediapipe wheel ships no models)
+bundle="$WS/models/hand_landmarker.task"
+if [ ! -f "$bundle" ]; then
+  say "building the MediaPipe hand bundle from the mediapipe 0.10.21 wheel"
+  mkdir -p "$WS/cache" "$WS/models"
+  quiet "$VENV/bin/pip" download -q --disable-pip-version-check --no-deps -d "$WS/cache" mediapipe==0.10.21
+  "$VENV/bin/python3" "$ROOT/scripts/make_hand_bundle.py" "$WS"/cache/mediapipe-0.10.21-*.whl "$bundle"
+fi
+
+# 4. The Panda meshes under the package name the URDF uses (package://example-robot-data/...)
+erd="$WS/share/example-robot-data"
+if [ ! -f "$erd/package.xml" ]; then
+  robots=$(ls -d "$VENV"/lib/python3*/site-packages/cmeel.prefix/share/example-robot-data/robots)
+  mkdir -p "$erd"
+  ln -sfn "$robots" "$erd/robots"
+  cat > "$erd/package.xml" <<'XML'
+<?xml version="1.0"?>
+<package format="3">
+  <name>example-robot-data</name>
+  <version>6.0.0</version>
+  <description>Name shim for the Panda meshes of the example-robot-data wheel (made by scripts/setup.sh).</description>
+  <maintainer email="handover@example.org">handover developers</maintainer>
+  <license>BSD-3-Clause</license>
+</package>
+XML
+fi
+
+# 5. The catkin workspace (rebuilt when what catkin reads changes)
+mkdir -p "$WS/src"
+ln -sfn ../.. "$WS/src/handover"
+build=$(cd "$ROOT" && { ls nodes test/graph 2>/dev/null; cat CMakeLists.txt package.xml setup.py msg/*.msg; } | sha256sum | cut -c1-16)
+if [ ! -f "$WS/devel/setup.bash" ] || ! stamp_ok catkin "$build"; then
+  say "building the catkin workspace"
+  quiet catkin_make -C "$WS" -DPYTHON_EXECUTABLE="$VENV/bin/python3" -DCATKIN_ENABLE_TESTING=ON
+  echo "$build" > "$STAMPS/catkin"
+fi
+
+# 6. The file to source
+envsh="$WS/env.sh"
+new=$(cat <<SH
+# Made by scripts/setup.sh: gives this shell 'roslaunch handover ...' with the venv's Python.
+source "$WS/devel/setup.bash"
+export PATH="$VENV/bin:\$PATH"
+export ROS_PACKAGE_PATH="$WS/share:\$ROS_PACKAGE_PATH"
+export ROS_HOSTNAME=localhost
+export ROS_MASTER_URI=\${ROS_MASTER_URI:-http://localhost:11311}
+SH
+)
+[ -f "$envsh" ] && [ "$(cat "$envsh")" = "$new" ] || { printf '%s\n' "$new" > "$envsh"; say "wrote $envsh"; }

@@ -1,0 +1,21 @@
+"""The parameter tree for a node: the server's ``/handover`` namespace, else the package YAML.
+
+reactive.launch loads config/handover.yaml into ``/handover`` and overrides single keys from
+its arguments; a node started by hand (``rosrun``) still gets the package defaults.
+"""
+
+from __future__ import annotations
+
+import rospy
+
+from handover import config
+
+NAMESPACE = "/handover"
+
+
+def load_config() -> config.Config:
+    """The typed tree; a malformed tree raises ConfigError, which stops the node at start-up."""
+    if rospy.has_param(NAMESPACE):
+        return config.from_dict(rospy.get_param(NAMESPACE))
+    rospy.logwarn("no %s parameters on the server; using %s", NAMESPACE, config.DEFAULT_PATH)
+    return config.load()
