@@ -11,6 +11,18 @@ timer:
   retreat_delay: 1.0      # [s] Algorithm 7: still IDLE/NO_OBJECT this long after TRACKING was left -> moving_away_to_home
   period: 0.05            # [s] how often the retreat timer is checked (a real timer, SPEC 10)
 
+occlusion:
+  radii: [0.0562, 0.0562, 0.0472, 0.0472, 0.0472, 0.0472, 0.0413, 0.0413, 0.0413, 0.08, 0.08]  # [m] link radius at the origins of panda_link0..8, panda_hand, panda_leftfinger
+  skip_pairs: [1, 5, 8]   # [index] pairs (i, i+1) of zero length (link1-link2, link5-link6, link8-hand), never drawn
+  colour: [0, 0, 0]       # [RGB 0-255] colour the arm is drawn in (the original's black)
+  joint_circles: true     # [bool] also fill a disc at each drawn joint so consecutive links join
+  near_clip: 0.01         # [m] silhouette corners nearer than this to the image plane count as behind the camera
+  match_tolerance: 0.02   # [s] joint poses stamped within this of a frame's stamp belong to that frame
+  max_wait: 0.1           # [s] a frame waits at most this long for its joint poses, then passes through unchanged
+  history: 60             # [messages] joint-pose messages kept for matching
+  poll_period: 0.01       # [s] how often waiting frames are checked against max_wait
+  warn_period: 5.0        # [s] throttle of the repeated warnings
+
 frames:
   base: panda_link0                   # [frame] robot base; world = panda_link0 (SPEC 7)
   camera: camera_color_optical_frame  # [frame] colour optical frame the depth is aligned to
@@ -18,3 +30,120 @@ frames:
   camera_link: camera_link            # [frame] RealSense body frame
   marker_table_in_base: [0.79, -0.015, 0.0, 0.0, 0.0, 0.7071068, 0.7071068]       # [m, quaternion xyzw] marker_table in panda_link0
   camera_link_in_marker_table: [-0.4647, 0.4792, 0.6022, 0.0873, 0.2612, -0.3380, 0.9001]  # [m, quaternion xyzw] camera_link in marker_table
+
+perception:
+  hands:
+    model_path: ""                    # [path] HandLandmarker .task bundle; empty = ws/models/hand_landmarker.task under the package root
+    num_hands: 1                      # [count] hands MediaPipe looks for (SPEC 4: one)
+    min_detection_confidence: 0.5     # [0..1] palm detector confidence
+    min_presence_confidence: 0.5      # [0..1] hand presence confidence in tracking
+    min_tracking_confidence: 0.5      # [0..1] landmark tracking confidence
+    palm_landmarks: [0, 5, 9, 13, 17, 6, 10, 14, 18, 1, 2, 3]  # [index] world landmarks of the least-squares palm plane
+    normal_window: 100                # [frames] palm normals averaged for /hand_plane
+    lost_frames: 20                   # [frames] consecutive frames without a hand before hand_lost
+  extractor:
+    knuckles: [9, 13]                 # [index] keypoints whose pixel midpoint is the hand position
+    depth_window: 13                  # [px] side of the window whose valid-depth median stands in for a missing knuckle depth
+    min_depth: 0.15                   # [m] nearer depth is sensor noise
+    max_depth: 2.0                    # [m] farther depth is not a hand on the desk
+    cube_delta: 0.12                  # [m] half side of the cube around the hand reprojected to the region of interest
+    sync_queue: 10                    # [messages] message_filters queue per topic
+    sync_slop: 0.05                   # [s] largest stamp difference message_filters pairs
+  segment:
+    method: depth                     # [depth|yolo] segmenter; yolo needs ultralytics and yolo_weights
+    palm_keypoints: [0, 1, 5, 9, 13, 17]  # [index] keypoints whose depth locates the palm surface
+    palm_quantile: 0.25               # [0..1] quantile of their heights taken as the palm (the object raises the others)
+    object_margin: 0.006              # [m] height above the palm plane from which a point is object
+    finger_keypoints: [3, 4, 7, 8, 11, 12, 15, 16, 19, 20]  # [index] distal finger joints and tips masked out as hand
+    finger_radius: 0.009              # [m] half width of a finger in the hand mask
+    yolo_weights: ""                  # [path] local YOLOv8-seg weights; empty = depth segmenter only
+    yolo_confidence: 0.15             # [0..1] YOLO mask confidence (the original's)
+    yolo_excluded_classes: [person, chair, bed, dining table, laptop]  # [names] YOLO classes never taken as the object
+  box:
+    outlier_neighbours: 100           # [count] radius outlier removal: neighbours needed ...
+    outlier_radius: 0.01              # [m] ... within this radius
+    voxel: 0.002                      # [m] voxel size of the downsampled object cloud
+    min_points: 10                    # [count] fewer object points give no box
+    fast_alpha: 0.9                   # [0..1] weight of the new volume in the fast average of the score
+    slow_alpha: 0.15                  # [0..1] weight of the new volume in the slow average of the score
+    centre_alpha: 0.3                 # [0..1] weight of the new centre in its running average
+    centre_gain: 15.0                 # [1/m] score divisor slope: 1 + gain * centre distance from its average
+  target:
+    lift: 0.06                        # [m] target raised above the box centre (along panda_link0 z)
+    top_down: [1.0, 0.0, 0.0, 0.0]    # [quaternion xyzw] fixed panda_hand_tcp orientation in panda_link0 for square objects
+    square_ratio: 1.7                 # [ratio] long/short side up to which the object counts as square (fixed orientation)
+    small_side: 0.05                  # [m] both sides below this: square too
+    min_down_projection: 0.7          # [cos] approach axis must point down at least this much (z-projection check)
+    reactive_thr: 0.03                # [m] Algorithm 2: box centre moved this far from the last target -> hand_moved
+    object_seen_score: 0.8            # [0..1] score above which object_seen is sent
+    object_lost_score: 0.5            # [0..1] score below which object_lost is sent
+
+motion:
+  strategy: reactive          # [reactive|baseline] Algorithms 3/4/8/9 (replan from where the arm is) or 10-13 (home first)
+  profile: fast               # [thesis|fast] which entry of `profiles` scales the limits below
+  profiles:
+    thesis:                   # MoveIt's default 0.1, which the original ran by accident (SPEC 10): for comparison only
+      velocity_scaling: 0.1       # [fraction] of velocity_limits
+      acceleration_scaling: 0.1   # [fraction] of acceleration_limits
+    fast:                     # default: about 0.5 m/s at the hand over the workspace, inside the 0.5-1 m/s people accept near them, and 4x the thesis's reactivity
+      velocity_scaling: 0.4       # [fraction] of velocity_limits
+      acceleration_scaling: 0.3   # [fraction] of acceleration_limits (a stop from full scaled speed still takes < 0.35 s)
+  velocity_limits: [2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61]   # [rad/s] Panda joints 1-7 (SPEC 8)
+  acceleration_limits: [15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0]     # [rad/s^2] Panda joints 1-7 (SPEC 8)
+  home: [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]                 # [rad] home joint pose (SPEC 7)
+  tcp_frame: panda_hand_tcp   # [frame] the point that must reach the target (0.1034 m beyond the flange)
+  near_target: 0.07           # [m] TCP-target distance below which near_target is sent (-> REACHING)
+  target_reached: 0.01        # [m] TCP-target Euclidean distance below which target_reached is sent
+  baseline_thr: 0.1           # [m] Algorithm 11: target moved this far while MOVING -> the baseline sends hand_moved
+  home_tolerance: 0.01        # [rad] every joint this close to home (and the trajectory over) counts as home
+  joint_state_timeout: 0.2    # [s] joint states older than this stop the arm and block planning (watchdog)
+  tick_rate: 50.0             # [Hz] how often distances to the target and the watchdog are checked
+  start_after_end: true       # [bool] publish `start` after `end` (MOVING_DOWN -> IDLE) so the next cycle begins by itself
+  command_topic: /position_joint_trajectory_controller/command  # [topic] JointTrajectory commands (franka_ros's controller name)
+  ik:
+    max_iterations: 200       # [count] damped least-squares iterations per attempt
+    position_tolerance: 0.0005  # [m] TCP position error accepted
+    rotation_tolerance: 0.005   # [rad] TCP orientation error accepted
+    damping: 0.001            # [-] DLS damping (lambda^2)
+    max_step: 0.3             # [rad] largest joint change per iteration
+    restarts: 8               # [count] random restarts when the seed from the current joints fails
+    seed: 7                   # [-] random seed of the restarts (reproducible plans)
+  collision:
+    margin: 0.01              # [m] every obstacle and self pair is inflated by this when planning
+    desk_top: 0.0             # [m] desk surface height in panda_link0 (marker_table is at z = 0, SPEC 7)
+    desk_center: [0.6, 0.0]   # [m] desk centre x, y in panda_link0
+    desk_size: [1.6, 1.6, 0.05]  # [m] desk box size x, y, thickness (its top face at desk_top)
+    desk_exempt_links: [panda_link0, panda_link1]  # [link] links that stand on the desk and never count as touching it
+    keepout_radius: 0.06      # [m] radius of the cylinder around the person's hand (target xy)
+    keepout_margin: 0.04      # [m] the keep-out cylinder's top is this far below the target height
+    keepout_depth: 0.5        # [m] how far the keep-out cylinder reaches down from its top
+    recheck_step: 0.002       # [m] largest point displacement between the states the safety re-check tests
+  planner:
+    resolution: 0.02          # [rad] joint-space step at which a motion is collision-checked (with the margin)
+    timeout: 0.2              # [s] RRTConnect time budget
+    range: 0.5                # [rad] RRTConnect extension step
+    simplify_time: 0.01       # [s] budget of OMPL's path simplifier
+    max_segment: 0.15         # [rad] waypoints are densified to this before the spline so it stays near the checked path
+    seed: 11                  # [-] OMPL random seed (reproducible plans)
+  timing:
+    gridpoints: 40            # [count] TOPP-RA grid points per path (more: closer to the limits, slower)
+    sample_period: 0.02       # [s] spacing of the JointTrajectory points sent
+    stop_min_speed: 0.001     # [rad/s] joint speeds below this count as standing still (no stop segment)
+  gripper:
+    open_width: 0.04          # [m] finger opening (each finger) before a grasp
+    closed_width: 0.0         # [m] finger opening commanded to close the hand
+    close_time: 1.0           # [s] time allowed for the hand to close before going home
+    speed: 0.05               # [m/s] finger speed (the sim controller animates the fingers with it)
+    topic: /panda_motion/gripper_width  # [topic] std_msgs/Float64 finger width command (franka_gripper's action is not in Debian)
+  sim:
+    rate: 125.0               # [Hz] /joint_states rate of the simulated controller (>= 100 Hz)
+    start_tolerance: 0.05     # [rad] a new trajectory whose first point is this far from the current state is refused
+  bench:
+    targets: 200              # [count] targets from home in the planning benchmark
+    replans: 200              # [count] replans from mid-trajectory states
+    workspace_min: [0.35, -0.30, 0.10]  # [m] handover workspace box (grasp targets) in panda_link0, lower corner
+    workspace_max: [0.65, 0.30, 0.40]   # [m] upper corner
+    max_yaw: 1.57             # [rad] largest rotation of the top-down grasp about the vertical
+    replan_offset_min: 0.03   # [m] smallest target displacement of a replan
+    replan_offset_max: 0.15   # [m] largest target displacement of a replan
+    seed: 5                   # [-] random seed of the benchmark targets

@@ -40,6 +40,22 @@ class TimerConfig:
 
 
 @dataclasses.dataclass(frozen=True)
+class OcclusionConfig:
+    """The arm drawn into the colour image (Algorithm 5) and the frame/joint-pose pairing."""
+
+    radii: tuple[float, ...]
+    skip_pairs: tuple[int, ...]
+    colour: tuple[int, ...]
+    joint_circles: bool
+    near_clip: float
+    match_tolerance: float
+    max_wait: float
+    history: int
+    poll_period: float
+    warn_period: float
+
+
+@dataclasses.dataclass(frozen=True)
 class FramesConfig:
     """Frame names and the lab's static transforms (SPEC 7)."""
 
@@ -52,12 +68,222 @@ class FramesConfig:
 
 
 @dataclasses.dataclass(frozen=True)
+class HandsConfig:
+    """MediaPipe HandLandmarker and the palm plane (SPEC 4)."""
+
+    model_path: str
+    num_hands: int
+    min_detection_confidence: float
+    min_presence_confidence: float
+    min_tracking_confidence: float
+    palm_landmarks: tuple[int, ...]
+    normal_window: int
+    lost_frames: int
+
+
+@dataclasses.dataclass(frozen=True)
+class ExtractorConfig:
+    """Hand position (eq. 2.1) and the region-of-interest cube (SPEC 4)."""
+
+    knuckles: tuple[int, ...]
+    depth_window: int
+    min_depth: float
+    max_depth: float
+    cube_delta: float
+    sync_queue: int
+    sync_slop: float
+
+
+@dataclasses.dataclass(frozen=True)
+class SegmentConfig:
+    """Object segmentation inside the region of interest: ``depth`` (default) or ``yolo``."""
+
+    method: str
+    palm_keypoints: tuple[int, ...]
+    palm_quantile: float
+    object_margin: float
+    finger_keypoints: tuple[int, ...]
+    finger_radius: float
+    yolo_weights: str
+    yolo_confidence: float
+    yolo_excluded_classes: tuple[str, ...]
+
+
+@dataclasses.dataclass(frozen=True)
+class BoxConfig:
+    """Oriented box on the palm plane and its score (SPEC 4)."""
+
+    outlier_neighbours: int
+    outlier_radius: float
+    voxel: float
+    min_points: int
+    fast_alpha: float
+    slow_alpha: float
+    centre_alpha: float
+    centre_gain: float
+
+
+@dataclasses.dataclass(frozen=True)
+class TargetConfig:
+    """Grasp-from-above target and reactivity (SPEC 5, Algorithm 2)."""
+
+    lift: float
+    top_down: tuple[float, ...]
+    square_ratio: float
+    small_side: float
+    min_down_projection: float
+    reactive_thr: float
+    object_seen_score: float
+    object_lost_score: float
+
+
+@dataclasses.dataclass(frozen=True)
+class PerceptionConfig:
+    """The perception chain: hand, object, box, target."""
+
+    hands: HandsConfig
+    extractor: ExtractorConfig
+    segment: SegmentConfig
+    box: BoxConfig
+    target: TargetConfig
+
+
+@dataclasses.dataclass(frozen=True)
+class ScalingConfig:
+    """One speed profile: fractions of the Panda's velocity and acceleration limits (SPEC 8)."""
+
+    velocity_scaling: float
+    acceleration_scaling: float
+
+
+@dataclasses.dataclass(frozen=True)
+class MotionProfilesConfig:
+    """The selectable speed profiles; ``thesis`` keeps MoveIt's accidental 0.1."""
+
+    thesis: ScalingConfig
+    fast: ScalingConfig
+
+
+@dataclasses.dataclass(frozen=True)
+class IkConfig:
+    """Damped least-squares IK to a 6D target (the stand-in for MoveIt's IK)."""
+
+    max_iterations: int
+    position_tolerance: float
+    rotation_tolerance: float
+    damping: float
+    max_step: float
+    restarts: int
+    seed: int
+
+
+@dataclasses.dataclass(frozen=True)
+class CollisionConfig:
+    """Collision world: self pairs minus the SRDF's, the desk, the keep-out around the hand."""
+
+    margin: float
+    desk_top: float
+    desk_center: tuple[float, ...]
+    desk_size: tuple[float, ...]
+    desk_exempt_links: tuple[str, ...]
+    keepout_radius: float
+    keepout_margin: float
+    keepout_depth: float
+    recheck_step: float
+
+
+@dataclasses.dataclass(frozen=True)
+class PlannerConfig:
+    """OMPL joint-space planning (straight segment first, then RRTConnect)."""
+
+    resolution: float
+    timeout: float
+    range: float
+    simplify_time: float
+    max_segment: float
+    seed: int
+
+
+@dataclasses.dataclass(frozen=True)
+class TimingConfig:
+    """TOPP-RA time parameterisation and the sampling of the trajectories sent."""
+
+    gridpoints: int
+    sample_period: float
+    stop_min_speed: float
+
+
+@dataclasses.dataclass(frozen=True)
+class GripperConfig:
+    """The hand: opening widths and how long a grasp takes."""
+
+    open_width: float
+    closed_width: float
+    close_time: float
+    speed: float
+    topic: str
+
+
+@dataclasses.dataclass(frozen=True)
+class SimControllerConfig:
+    """The simulated joint_trajectory_controller (sim_controller node)."""
+
+    rate: float
+    start_tolerance: float
+
+
+@dataclasses.dataclass(frozen=True)
+class BenchConfig:
+    """The planning benchmark (bench_planning): workspace box and the replan offsets."""
+
+    targets: int
+    replans: int
+    workspace_min: tuple[float, ...]
+    workspace_max: tuple[float, ...]
+    max_yaw: float
+    replan_offset_min: float
+    replan_offset_max: float
+    seed: int
+
+
+@dataclasses.dataclass(frozen=True)
+class MotionConfig:
+    """The MoveIt stand-in: robot, strategy, limits, events, controller (SPEC 8, issue 5)."""
+
+    strategy: str
+    profile: str
+    profiles: MotionProfilesConfig
+    velocity_limits: tuple[float, ...]
+    acceleration_limits: tuple[float, ...]
+    home: tuple[float, ...]
+    tcp_frame: str
+    near_target: float
+    target_reached: float
+    baseline_thr: float
+    home_tolerance: float
+    joint_state_timeout: float
+    tick_rate: float
+    start_after_end: bool
+    command_topic: str
+    ik: IkConfig
+    collision: CollisionConfig
+    planner: PlannerConfig
+    timing: TimingConfig
+    gripper: GripperConfig
+    sim: SimControllerConfig
+    bench: BenchConfig
+
+
+@dataclasses.dataclass(frozen=True)
 class Config:
     """The whole parameter tree; one attribute per top-level YAML section."""
 
     fsm: FsmConfig
     timer: TimerConfig
+    occlusion: OcclusionConfig
     frames: FramesConfig
+    perception: PerceptionConfig
+    motion: MotionConfig
 
 
 def _build(cls: type, data: Any, where: str) -> Any:

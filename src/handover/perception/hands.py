@@ -1,0 +1,184 @@
+"""Hand keypoints and the palm plane (SPEC 4, thesis section 2.1.2).
+
+MediaPipe's HandLandmarker (Tasks API, video mode) gives 21 keypoints in pixels and 21
+"world" landmarks: metres, centred on the hand, with the camera's axis orientation (x right,
+y down, z away from the camera). The palm normal is the least-squares plane normal of the
+palm landmarks, so it is already expressed in the camera optical frame. Convention used
+everywhere in this package: the palm normal points from the palm TOWARDS the camera
+(negative z in the optical frame), i.e. "up" from an open palm seen from above, the side the
+object stands on.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Protocol
+
+import numpy as np
+
+from handover.config import PACKAGE_ROOT, HandsConfig
+from handover.fsm import Event, State
+
+DEFAULT_MODEL = PACKAGE_ROOT / "ws" / "models" / "hand_landmarker.task"
+
+
+@dataclass(frozen=True)
+class Hand:
+    """One detected hand: keypoints (21, 2) in pixels (u, v), world landmarks (21, 3) in metres."""
+
+    keypoints: np.ndarray
+    world: np.ndarray
+    score: float
+
+
+class HandDetector(Protocol):
+    """What the mediapipe node needs from a detector; ``stamp`` is the image time [s]."""
+
+    def detect(self, rgb: np.ndarray, stamp: float) -> Hand | None: ...
+
+    def close(self) -> None: ...
+
+
+def fit_plane(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Least-squares plane through (N, 3) points: (centroid, unit normal), the normal's sign
+    unspecified (the smallest singular vector)."""
+    pts = np.asarray(points, dtype=float)
+    centroid = pts.mean(axis=0)
+    _, _, vt = np.linalg.svd(pts - centroid, full_matrices=False)
+    return centroid, vt[-1] / np.linalg.norm(vt[-1])
+
+
+def towards_camera(normal: np.ndarray) -> np.ndarray:
+    """The normal flipped, if needed, to point at the camera (negative optical z)."""
+    n = np.asarray(normal, dtype=float)
+    return -n if n[2] > 0 else n
+
+
+def palm_normal(world: np.ndarray, landmarks: tuple[int, ...]) -> np.ndarray:
+    """SPEC 4: normal of the least-squares plane through the palm world landmarks, towards the camera."""
+    return towards_camera(fit_plane(np.asarray(world)[list(landmarks)])[1])
+
+
+def palm_plane_from_depth(
+    points: np.ndarray, threshold: float, iterations: int, min_inliers: int
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """The dominant plane of a depth cloud around the palm (Open3D RANSAC, then a least-squares
+    refit on the inliers): (point, normal towards the camera), or None with too few inliers.
+
+    MediaPipe's normal comes from the colour image alone and is off by several degrees; a
+    height threshold of a few millimetres above the palm needs the depth's own plane.
+    """
+    import open3d as o3d
+
+    pts = np.asarray(points, dtype=float)
+    if len(pts) < max(min_inliers, 3):
+        return None
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts))
+    _, inliers = cloud.segment_plane(threshold, 3, iterations)
+    if len(inliers) < min_inliers:
+        return None
+    centroid, normal = fit_plane(pts[np.asarray(inliers)])
+    return centroid, towards_camera(normal)
+
+
+class PalmNormalAverage:
+    """The palm normal averaged over the last ``window`` frames (SPEC 4), renormalised."""
+
+    def __init__(self, window: int) -> None:
+        self._normals: deque[np.ndarray] = deque(maxlen=window)
+
+    def add(self, normal: np.ndarray) -> np.ndarray:
+        self._normals.append(towards_camera(normal))
+        mean = np.mean(self._normals, axis=0)
+        return mean / np.linalg.norm(mean)
+
+    def reset(self) -> None:
+        self._normals.clear()
+
+
+class HandPresence:
+    """hand_seen / hand_lost (SPEC 4): seen when a hand appears while IDLE; lost after
+    ``lost_frames`` consecutive frames without one while NO_OBJECT or TRACKING. Each event is
+    sent once per state: the FSM's next /state re-arms it (and a lost event resends if the
+    state did not change, e.g. the message was dropped)."""
+
+    def __init__(self, lost_frames: int) -> None:
+        self.lost_frames = lost_frames
+        self.misses = 0
+        self._sent: tuple[State, Event] | None = None
+
+    def update(self, found: bool, state: State | None) -> Event | None:
+        self.misses = 0 if found else self.misses + 1
+        event = None
+        if found and state is State.IDLE:
+            event = Event.HAND_SEEN
+        elif not found and self.misses >= self.lost_frames and state in (State.NO_OBJECT, State.TRACKING):
+            event = Event.HAND_LOST
+        if event is None or self._sent == (state, event):
+            return None
+        self._sent = (state, event)
+        return event
+
+    def state_changed(self) -> None:
+        """A new /state arrived: the next event may be sent again."""
+        self._sent = None
+
+
+def model_path(configured: str) -> Path:
+    """The HandLandmarker bundle: the configured path, or the one set-up builds under ws/models/."""
+    return Path(configured) if configured else DEFAULT_MODEL
+
+
+class MediaPipeHandDetector:
+    """MediaPipe Tasks HandLandmarker in VIDEO (tracking) mode.
+
+    Video mode needs strictly increasing timestamps; a bag that loops or a clock that goes back
+    would make it raise, so the landmarker is recreated (tracking restarts) when time goes back.
+    """
+
+    def __init__(self, cfg: HandsConfig) -> None:
+        path = model_path(cfg.model_path)
+        if not path.is_file():
+            raise FileNotFoundError(f"HandLandmarker bundle {path} missing (run scripts/setup.sh)")
+        self._cfg = cfg
+        self._path = path
+        self._landmarker = None
+        self._last_ms: int | None = None
+
+    def _create(self):
+        from mediapipe.tasks.python import BaseOptions, vision
+
+        options = vision.HandLandmarkerOptions(
+            base_options=BaseOptions(model_asset_path=str(self._path)),
+            running_mode=vision.RunningMode.VIDEO,
+            num_hands=self._cfg.num_hands,
+            min_hand_detection_confidence=self._cfg.min_detection_confidence,
+            min_hand_presence_confidence=self._cfg.min_presence_confidence,
+            min_tracking_confidence=self._cfg.min_tracking_confidence,
+        )
+        return vision.HandLandmarker.create_from_options(options)
+
+    def detect(self, rgb: np.ndarray, stamp: float) -> Hand | None:
+        import mediapipe as mp
+
+        ms = int(round(stamp * 1000.0))
+        if self._landmarker is None or (self._last_ms is not None and ms <= self._last_ms):
+            self.close()
+            self._landmarker = self._create()
+        self._last_ms = ms
+        image = mp.Image(image_format=mp.ImageFormat.SRGB, data=np.ascontiguousarray(rgb, dtype=np.uint8))
+        result = self._landmarker.detect_for_video(image, ms)
+        if not result.hand_landmarks:
+            return None
+        h, w = rgb.shape[:2]
+        kps = np.array([(p.x * w, p.y * h) for p in result.hand_landmarks[0]])
+        world = np.array([(p.x, p.y, p.z) for p in result.hand_world_landmarks[0]])
+        score = result.handedness[0][0].score if result.handedness else 1.0
+        return Hand(kps, world, float(score))
+
+    def close(self) -> None:
+        if self._landmarker is not None:
+            self._landmarker.close()
+            self._landmarker = None
