@@ -53,16 +53,22 @@ perception:
     method: depth                     # [depth|yolo] segmenter; yolo needs ultralytics and yolo_weights
     palm_keypoints: [0, 1, 5, 9, 13, 17]  # [index] keypoints whose depth locates the palm surface
     palm_quantile: 0.25               # [0..1] quantile of their heights taken as the palm (the object raises the others)
+    palm_plane_threshold: 0.004       # [m] RANSAC inlier distance of the palm plane fitted in depth
+    palm_plane_iterations: 60         # [count] RANSAC iterations of that fit
+    palm_plane_min_inliers: 60        # [count] fewer inliers: fall back to the MediaPipe normal
+    palm_plane_max_points: 1500       # [count] palm points subsampled for the fit (speed)
+    palm_plane_max_angle: 30.0        # [deg] depth plane further than this from the MediaPipe normal is rejected
     object_margin: 0.006              # [m] height above the palm plane from which a point is object
     finger_keypoints: [3, 4, 7, 8, 11, 12, 15, 16, 19, 20]  # [index] distal finger joints and tips masked out as hand
     finger_radius: 0.009              # [m] half width of a finger in the hand mask
     yolo_weights: ""                  # [path] local YOLOv8-seg weights; empty = depth segmenter only
     yolo_confidence: 0.15             # [0..1] YOLO mask confidence (the original's)
+    yolo_max_keypoint_share: 0.5      # [0..1] a YOLO mask covering more of the hand keypoints than this is the hand
     yolo_excluded_classes: [person, chair, bed, dining table, laptop]  # [names] YOLO classes never taken as the object
   box:
-    outlier_neighbours: 100           # [count] radius outlier removal: neighbours needed ...
+    voxel: 0.002                      # [m] voxel size of the downsampled object cloud (done before the outlier test, for speed)
+    outlier_neighbours: 20            # [count] radius outlier removal: neighbouring voxels needed (the thesis's 100 raw points at ~1 mm pitch) ...
     outlier_radius: 0.01              # [m] ... within this radius
-    voxel: 0.002                      # [m] voxel size of the downsampled object cloud
     min_points: 10                    # [count] fewer object points give no box
     fast_alpha: 0.9                   # [0..1] weight of the new volume in the fast average of the score
     slow_alpha: 0.15                  # [0..1] weight of the new volume in the slow average of the score
@@ -98,6 +104,7 @@ motion:
   home_tolerance: 0.01        # [rad] every joint this close to home (and the trajectory over) counts as home
   joint_state_timeout: 0.2    # [s] joint states older than this stop the arm and block planning (watchdog)
   tick_rate: 50.0             # [Hz] how often distances to the target and the watchdog are checked
+  failure_period: 1.0         # [s] a target that cannot be planned to sends motion_failed at most this often
   start_after_end: true       # [bool] publish `start` after `end` (MOVING_DOWN -> IDLE) so the next cycle begins by itself
   command_topic: /position_joint_trajectory_controller/command  # [topic] JointTrajectory commands (franka_ros's controller name)
   ik:
@@ -147,3 +154,54 @@ motion:
     replan_offset_min: 0.03   # [m] smallest target displacement of a replan
     replan_offset_max: 0.15   # [m] largest target displacement of a replan
     seed: 5                   # [-] random seed of the benchmark targets
+
+scene:
+  rate: 30.0                # [Hz] frame rate of the generated camera streams
+  width: 640                # [px] image width (D415 colour at 640x480)
+  height: 480               # [px] image height
+  fx: 615.4                 # [px] focal length x of a D415 colour camera at 640x480
+  fy: 615.7                 # [px] focal length y
+  cx: 320.6                 # [px] principal point x
+  cy: 240.3                 # [px] principal point y
+  desk_height: 0.0          # [m] desk top height in panda_link0 (the desk the camera of SPEC 7 looks at)
+  desk_colour: [168, 142, 112]  # [RGB 0-255] mean colour of the desk top
+  desk_grain: 14.0          # [RGB 0-255] amplitude of the seeded wood-grain texture
+  tape_colour: [222, 214, 180]  # [RGB 0-255] masking tape of the cross marks
+  tape_width: 0.025         # [m] width of the tape strips
+  tape_long: 0.16           # [m] length of the long arm of a cross (the hand direction)
+  tape_short: 0.09          # [m] length of the short arm
+  marks:                    # [m, m, deg] x, y in panda_link0 and finger direction (yaw about z) of each cross
+    A: [0.62, 0.24, 200.0]
+    B: [0.45, 0.06, 160.0]
+    C: [0.58, -0.10, 210.0]
+    D: [0.72, 0.06, 180.0]
+  trajectories:             # [marks] visiting order of each thesis trajectory (SPEC 9)
+    N: DACB
+    Z: CDBA
+    C: CDAB
+  profiles:                 # [s, s, m] time at the first mark, at the others, and slow drift amplitude there
+    fluid: {first_dwell: 10.0, dwell: 9.0, sway: 0.015}
+    rest15: {first_dwell: 15.0, dwell: 15.0, sway: 0.002}
+    rest10: {first_dwell: 15.0, dwell: 10.0, sway: 0.002}
+    rest5: {first_dwell: 15.0, dwell: 5.0, sway: 0.002}
+  objects:                  # [box|cylinder|sphere, m, RGB 0-255] solid, extents (across palm, along fingers, up), colour
+    marker: {shape: cylinder, size: [0.13, 0.019, 0.019], colour: [40, 70, 190]}
+    jenga: {shape: box, size: [0.074, 0.025, 0.015], colour: [214, 178, 126]}
+    ball: {shape: sphere, size: [0.04, 0.04, 0.04], colour: [250, 130, 30]}
+  depth:
+    noise: 0.0024           # [1/m] depth error sigma = noise * z^2 (D415: ~2.4 mm at 1 m)
+    min_range: 0.3          # [m] nearer pixels read 0 (D415 minimum range)
+    max_range: 3.0          # [m] farther pixels read 0
+    edge_jump: 0.008        # [m] a depth step larger than this between neighbours is an edge
+    edge_width: 2           # [px] half width of the band along edges where pixels may drop out
+    edge_dropout: 0.6       # [0-1] probability that a pixel of that band reads 0
+    speckle_rate: 0.0008    # [0-1] per-pixel rate of missing-depth speckle seeds
+    speckle_size: 3         # [px] side of one speckle
+  transition_speed: 0.35    # [m/s] mean hand speed between marks (minimum-jerk, peak 1.875x)
+  sway_period: 4.0          # [s] period of the slow drift while the hand is at a mark
+  rest_speed: 0.05          # [m/s] below this hand speed the ground truth says resting
+  palm_height: 0.06         # [m] palm surface above the desk
+  hand_length: 0.19         # [m] wrist to middle fingertip (sets the scale of the palm photo)
+  object_offset: 0.02       # [m] object centre from the knuckle midpoint toward the wrist
+  compression: lz4          # [none|bz2|lz4] rosbag chunk compression
+  catalogue_profiles: [fluid, rest15, rest10]  # [profiles] made by make_scene_bag --all (x 3 trajectories x 3 objects)

@@ -101,11 +101,17 @@ class SegmentConfig:
     method: str
     palm_keypoints: tuple[int, ...]
     palm_quantile: float
+    palm_plane_threshold: float
+    palm_plane_iterations: int
+    palm_plane_min_inliers: int
+    palm_plane_max_points: int
+    palm_plane_max_angle: float
     object_margin: float
     finger_keypoints: tuple[int, ...]
     finger_radius: float
     yolo_weights: str
     yolo_confidence: float
+    yolo_max_keypoint_share: float
     yolo_excluded_classes: tuple[str, ...]
 
 
@@ -263,6 +269,7 @@ class MotionConfig:
     home_tolerance: float
     joint_state_timeout: float
     tick_rate: float
+    failure_period: float
     start_after_end: bool
     command_topic: str
     ik: IkConfig
@@ -275,6 +282,110 @@ class MotionConfig:
 
 
 @dataclasses.dataclass(frozen=True)
+class SceneMarksConfig:
+    """The four cross marks on the desk (SPEC 9): x, y [m] in panda_link0 and the yaw [deg] of the
+    long arm of the cross, which is the direction the fingers point at that mark."""
+
+    A: tuple[float, ...]
+    B: tuple[float, ...]
+    C: tuple[float, ...]
+    D: tuple[float, ...]
+
+
+@dataclasses.dataclass(frozen=True)
+class SceneTrajectoriesConfig:
+    """Mark orders of the thesis's hand trajectories (Fig. 3.6)."""
+
+    N: str
+    Z: str
+    C: str
+
+
+@dataclasses.dataclass(frozen=True)
+class SceneProfileConfig:
+    """How long the hand stays at each mark and how much it drifts while there."""
+
+    first_dwell: float
+    dwell: float
+    sway: float
+
+
+@dataclasses.dataclass(frozen=True)
+class SceneProfilesConfig:
+    """The experiments' hand timings (thesis 4.2.1-4.2.3) plus rest5 for a later issue."""
+
+    fluid: SceneProfileConfig
+    rest15: SceneProfileConfig
+    rest10: SceneProfileConfig
+    rest5: SceneProfileConfig
+
+
+@dataclasses.dataclass(frozen=True)
+class SceneObjectConfig:
+    """One thesis object (Fig. 3.4) as an analytic solid lying on the palm."""
+
+    shape: str
+    size: tuple[float, ...]
+    colour: tuple[float, ...]
+
+
+@dataclasses.dataclass(frozen=True)
+class SceneObjectsConfig:
+    """The three thesis objects."""
+
+    marker: SceneObjectConfig
+    jenga: SceneObjectConfig
+    ball: SceneObjectConfig
+
+
+@dataclasses.dataclass(frozen=True)
+class SceneDepthConfig:
+    """D415-like depth artefacts."""
+
+    noise: float
+    min_range: float
+    max_range: float
+    edge_jump: float
+    edge_width: int
+    edge_dropout: float
+    speckle_rate: float
+    speckle_size: int
+
+
+@dataclasses.dataclass(frozen=True)
+class SceneConfig:
+    """The synthetic handover scene and its bags (issue 3)."""
+
+    rate: float
+    width: int
+    height: int
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    desk_height: float
+    desk_colour: tuple[float, ...]
+    desk_grain: float
+    tape_colour: tuple[float, ...]
+    tape_width: float
+    tape_long: float
+    tape_short: float
+    marks: SceneMarksConfig
+    trajectories: SceneTrajectoriesConfig
+    profiles: SceneProfilesConfig
+    objects: SceneObjectsConfig
+    depth: SceneDepthConfig
+    transition_speed: float
+    sway_period: float
+    rest_speed: float
+    palm_height: float
+    hand_length: float
+    object_offset: float
+    compression: str
+    catalogue_profiles: tuple[str, ...]
+
+
+@dataclasses.dataclass(frozen=True)
 class Config:
     """The whole parameter tree; one attribute per top-level YAML section."""
 
@@ -284,6 +395,7 @@ class Config:
     frames: FramesConfig
     perception: PerceptionConfig
     motion: MotionConfig
+    scene: SceneConfig
 
 
 def _build(cls: type, data: Any, where: str) -> Any:

@@ -18,8 +18,10 @@ from typing import Protocol
 
 import numpy as np
 
-from handover.config import PACKAGE_ROOT, HandsConfig
+from handover.camera import Intrinsics
+from handover.config import PACKAGE_ROOT, ExtractorConfig, HandsConfig
 from handover.fsm import Event, State
+from handover.perception import EventOnce, PerceptionError
 
 DEFAULT_MODEL = PACKAGE_ROOT / "ws" / "models" / "hand_landmarker.task"
 
@@ -83,6 +85,45 @@ def palm_plane_from_depth(
     return centroid, towards_camera(normal)
 
 
+def hand_position(depth: np.ndarray, intr: Intrinsics, keypoints: np.ndarray, cfg: ExtractorConfig) -> np.ndarray:
+    """SPEC 4: the pixel midway between the knuckle keypoints lifted with thesis eq. 2.1.
+
+    Where the depth there is missing (0, NaN, out of range) the median of the valid pixels in a
+    ``depth_window`` square stands in: the original took the maximum, which picks the desk
+    behind the hand at an edge.
+    """
+    uv = np.asarray(keypoints, dtype=float)[list(cfg.knuckles)].mean(axis=0)
+    if not np.all(np.isfinite(uv)) or not intr.contains(uv):
+        raise PerceptionError(f"knuckle midpoint {uv.round(1).tolist()} is outside the image")
+    u, v = int(uv[0]), int(uv[1])
+    half = cfg.depth_window // 2
+    window = depth[max(v - half, 0) : v + half + 1, max(u - half, 0) : u + half + 1]
+    ok = np.isfinite(window) & (window > cfg.min_depth) & (window < cfg.max_depth)
+    z = depth[v, u]
+    if not (np.isfinite(z) and cfg.min_depth < z < cfg.max_depth):
+        if not ok.any():
+            raise PerceptionError(f"no valid depth within {cfg.depth_window} px of the knuckles")
+        z = float(np.median(window[ok]))
+    return intr.deproject(uv[0], uv[1], z)
+
+
+def hand_frame(position: np.ndarray, normal: np.ndarray, keypoints: np.ndarray, intr: Intrinsics) -> np.ndarray:
+    """The /hand_pose frame (camera frame, 4x4): origin at the hand position, z the palm normal
+    (towards the camera), x from the wrist towards the middle finger's knuckle."""
+    z_axis = towards_camera(normal / np.linalg.norm(normal))
+    kps = np.asarray(keypoints, dtype=float)
+    ends = intr.deproject(kps[[0, 9], 0], kps[[0, 9], 1], position[2])
+    x_axis = ends[1] - ends[0]
+    x_axis -= x_axis.dot(z_axis) * z_axis
+    if np.linalg.norm(x_axis) < 1e-9:
+        x_axis = np.cross(z_axis, [0.0, 1.0, 0.0] if abs(z_axis[0]) > 0.9 else [1.0, 0.0, 0.0])
+    x_axis /= np.linalg.norm(x_axis)
+    m = np.eye(4)
+    m[:3, :3] = np.column_stack((x_axis, np.cross(z_axis, x_axis), z_axis))
+    m[:3, 3] = position
+    return m
+
+
 class PalmNormalAverage:
     """The palm normal averaged over the last ``window`` frames (SPEC 4), renormalised."""
 
@@ -99,15 +140,14 @@ class PalmNormalAverage:
 
 
 class HandPresence:
-    """hand_seen / hand_lost (SPEC 4): seen when a hand appears while IDLE; lost after
-    ``lost_frames`` consecutive frames without one while NO_OBJECT or TRACKING. Each event is
-    sent once per state: the FSM's next /state re-arms it (and a lost event resends if the
-    state did not change, e.g. the message was dropped)."""
+    """hand_seen / hand_lost (SPEC 4): seen when a hand is found while IDLE; lost after
+    ``lost_frames`` consecutive frames without one while NO_OBJECT or TRACKING; each sent once
+    per state (``state_changed`` re-arms)."""
 
     def __init__(self, lost_frames: int) -> None:
         self.lost_frames = lost_frames
         self.misses = 0
-        self._sent: tuple[State, Event] | None = None
+        self.once = EventOnce()
 
     def update(self, found: bool, state: State | None) -> Event | None:
         self.misses = 0 if found else self.misses + 1
@@ -116,14 +156,10 @@ class HandPresence:
             event = Event.HAND_SEEN
         elif not found and self.misses >= self.lost_frames and state in (State.NO_OBJECT, State.TRACKING):
             event = Event.HAND_LOST
-        if event is None or self._sent == (state, event):
-            return None
-        self._sent = (state, event)
-        return event
+        return event if event is not None and self.once(event) else None
 
     def state_changed(self) -> None:
-        """A new /state arrived: the next event may be sent again."""
-        self._sent = None
+        self.once.state_changed()
 
 
 def model_path(configured: str) -> Path:

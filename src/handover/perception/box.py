@@ -1,0 +1,116 @@
+"""The object's oriented box on the palm and its score (SPEC 4, bounding_box_compute).
+
+The masked depth is cropped to the cube around the hand, radius-outlier filtered, voxelised,
+projected onto the palm plane and boxed with Open3D's PCA box; the box is then re-axed so that
+z is the palm normal (towards the camera), x the longer side on the palm and y the shorter. Its
+height is how far the object rises above the palm, so the centre is the object's middle, not
+the middle of its visible top.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from handover.camera import Intrinsics, cube_roi
+from handover.config import BoxConfig
+from handover.perception import PerceptionError
+
+
+@dataclass(frozen=True)
+class Box:
+    """Pose (4x4, camera frame: z palm normal, x long side) and size (x >= y, z height) [m]."""
+
+    pose: np.ndarray
+    size: np.ndarray
+
+    @property
+    def centre(self) -> np.ndarray:
+        return self.pose[:3, 3]
+
+    @property
+    def volume(self) -> float:
+        return float(np.prod(self.size))
+
+
+def object_points(object_depth: np.ndarray, intr: Intrinsics, hand_pose: np.ndarray, cube_delta: float) -> np.ndarray:
+    """The masked depth's points inside the cube around the hand (only the ROI is scanned)."""
+    centre = hand_pose[:3, 3]
+    roi = cube_roi(intr, centre, cube_delta)
+    if roi is None:
+        raise PerceptionError("the hand's cube is outside the image")
+    u0, v0, u1, v1 = roi
+    z = object_depth[v0:v1, u0:u1]
+    v, u = np.nonzero(np.isfinite(z) & (z > 0))
+    points = intr.deproject(u + u0, v + v0, z[v, u])
+    return points[np.all(np.abs(points - centre) <= cube_delta, axis=1)]
+
+
+def oriented_box(points: np.ndarray, hand_pose: np.ndarray, cfg: BoxConfig) -> Box:
+    """SPEC 4's box of the object points on the palm plane (through hand_pose, normal its z)."""
+    import open3d as o3d
+
+    if len(points) < cfg.min_points:
+        raise PerceptionError(f"{len(points)} object points, fewer than {cfg.min_points}")
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(points, dtype=float)))
+    # Voxelise first: Open3D's radius search over every raw pixel costs tens of milliseconds;
+    # on 2 mm voxels the same 1 cm test (neighbours rescaled in the config) costs a few.
+    cloud = cloud.voxel_down_sample(cfg.voxel)
+    cloud, _ = cloud.remove_radius_outlier(cfg.outlier_neighbours, cfg.outlier_radius)
+    pts = np.asarray(cloud.points)
+    if len(pts) < cfg.min_points:
+        raise PerceptionError(f"{len(pts)} object points after outlier removal, fewer than {cfg.min_points}")
+    origin, normal = hand_pose[:3, 3], hand_pose[:3, 2]
+    heights = (pts - origin) @ normal
+    # Coplanar points make Qhull's initial simplex flat (it fails, or warns with robust=True):
+    # joggle them off the plane by a tenth of a voxel, alternately up and down.
+    jog = np.where(np.arange(len(pts)) % 2 == 0, 0.1, -0.1) * cfg.voxel
+    flat = pts - np.outer(heights - jog, normal)
+    obb = o3d.geometry.OrientedBoundingBox.create_from_points(o3d.utility.Vector3dVector(flat))
+    axes, extent = np.asarray(obb.R), np.asarray(obb.extent)
+    in_plane = np.argsort(np.abs(axes.T @ normal))[:2]
+    sides = [axes[:, i] - (axes[:, i] @ normal) * normal for i in in_plane]
+    order = np.argsort(-extent[in_plane])
+    x_axis = sides[order[0]] / np.linalg.norm(sides[order[0]])
+    # Joggling leaves the flat axis a hair off the normal: rebuild an exact right-handed frame.
+    y_axis = np.cross(normal, x_axis)
+    top = max(float(heights.max()), cfg.voxel)
+    centre_flat = np.asarray(obb.center) - (np.asarray(obb.center) - origin) @ normal * normal
+    pose = np.eye(4)
+    pose[:3, :3] = np.column_stack((x_axis, y_axis, normal))
+    pose[:3, 3] = centre_flat + normal * top / 2
+    size = np.array([extent[in_plane][order[0]], extent[in_plane][order[1]], top])
+    return Box(pose, size)
+
+
+class BoxScore:
+    """SPEC 4's score: agreement of a fast and a slow exponential average of the box volume,
+    divided by 1 + gain * the centre's distance from its own running average.
+
+    The averages start at zero, so a new object needs about ten stable frames to pass 0.8
+    (object_seen); a frame without an object feeds volume 0, which drops the score at once.
+    """
+
+    def __init__(self, cfg: BoxConfig) -> None:
+        self.cfg = cfg
+        self.reset()
+
+    def reset(self) -> None:
+        self.fast = 0.0
+        self.slow = 0.0
+        self.centre: np.ndarray | None = None
+
+    def update(self, volume: float, centre: np.ndarray | None) -> float:
+        c = self.cfg
+        self.fast += c.fast_alpha * (volume - self.fast)
+        self.slow += c.slow_alpha * (volume - self.slow)
+        distance = 0.0
+        if centre is not None:
+            if self.centre is None:
+                self.centre = centre.copy()
+            self.centre = self.centre + c.centre_alpha * (centre - self.centre)
+            distance = float(np.linalg.norm(centre - self.centre))
+        top = max(self.fast, self.slow)
+        agreement = min(self.fast, self.slow) / top if top > 0 else 0.0
+        return agreement / (1.0 + c.centre_gain * distance)

@@ -1,0 +1,244 @@
+"""The object on the palm: the region of interest and the segmenters (SPEC 4, object_extractor).
+
+The hand position (eq. 2.1) centres a cube of half side ``cube_delta``; its reprojection is the
+region of interest, and every array operation below runs on that crop only. Two segmenters sit
+behind one interface:
+
+- ``DepthSegmenter`` (default, no weights): what stands on the palm. The palm plane is fitted in
+  the depth under the palm keypoints; pixels more than ``object_margin`` above it that are not
+  fingers (a mask drawn from the keypoints) are the object. The thesis notes this works where
+  the hand hides the object from a colour segmenter.
+- ``YoloSegmenter`` (optional): YOLOv8-seg on the crop, as the original did; it needs
+  ``ultralytics`` and a local weights file, and is imported only when chosen, so the default
+  chain never imports torch.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+import cv2
+import numpy as np
+
+from handover.camera import Intrinsics, cube_roi
+from handover.config import ConfigError, PerceptionConfig, SegmentConfig
+from handover.perception import PerceptionError
+from handover.perception.hands import hand_frame, hand_position, palm_plane_from_depth
+
+# MediaPipe's hand topology: the keypoint each keypoint hangs from (finger bases hang from the wrist).
+PARENT = {k: 0 if k in (1, 5, 9, 13, 17) else k - 1 for k in range(1, 21)}
+
+
+@dataclass(frozen=True)
+class PalmPlane:
+    """A point of the palm surface and its normal towards the camera (camera frame)."""
+
+    point: np.ndarray
+    normal: np.ndarray
+
+    def heights(self, points: np.ndarray) -> np.ndarray:
+        """Signed distance of points above the palm (towards the camera) [m]."""
+        return (points - self.point) @ self.normal
+
+
+@dataclass(frozen=True)
+class SegmentInput:
+    """One frame's region of interest, as every segmenter sees it."""
+
+    rgb: np.ndarray  # full image, HxWx3 RGB
+    roi: tuple[int, int, int, int]  # u0, v0, u1, v1 (exclusive)
+    keypoints: np.ndarray  # (21, 2) pixels in the full image
+    plane: PalmPlane
+    points: np.ndarray  # (h, w, 3) ROI pixels deprojected [m]
+    valid: np.ndarray  # (h, w) depth valid and inside the cube
+    px_per_m: float  # pixels per metre at the hand's depth
+
+    @property
+    def keypoints_roi(self) -> np.ndarray:
+        return self.keypoints - np.array(self.roi[:2], dtype=float)
+
+
+class Segmenter(Protocol):
+    def segment(self, inp: SegmentInput) -> np.ndarray:
+        """Boolean object mask of the ROI's shape."""
+        ...
+
+
+def roi_points(depth: np.ndarray, intr: Intrinsics, roi: tuple[int, int, int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """The ROI deprojected (eq. 2.1) in one vectorised step: (h, w, 3) points and the valid mask."""
+    u0, v0, u1, v1 = roi
+    z = np.nan_to_num(depth[v0:v1, u0:u1].astype(np.float32), nan=0.0)
+    points = np.empty(z.shape + (3,), dtype=np.float32)
+    points[..., 0] = (np.arange(u0, u1, dtype=np.float32) - np.float32(intr.cx)) / np.float32(intr.fx) * z
+    points[..., 1] = ((np.arange(v0, v1, dtype=np.float32) - np.float32(intr.cy)) / np.float32(intr.fy))[:, None] * z
+    points[..., 2] = z
+    return points, z > 0
+
+
+def finger_mask(
+    shape: tuple[int, int], keypoints_roi: np.ndarray, indices: tuple[int, ...], radius_px: float
+) -> np.ndarray:
+    """The fingers as thick segments (keypoint to its parent) drawn in the ROI."""
+    mask = np.zeros(shape, dtype=np.uint8)
+    thickness = max(1, int(round(2 * radius_px)))
+    pts = np.round(keypoints_roi).astype(np.int32)
+    for k in indices:
+        cv2.line(mask, tuple(map(int, pts[PARENT[k]])), tuple(map(int, pts[k])), 1, thickness)
+    return mask.astype(bool)
+
+
+def palm_plane(
+    points: np.ndarray,
+    valid: np.ndarray,
+    keypoints_roi: np.ndarray,
+    hand_normal: np.ndarray,
+    cfg: SegmentConfig,
+) -> PalmPlane:
+    """The palm surface: RANSAC in the depth inside the palm polygon when it agrees with
+    MediaPipe's normal; otherwise MediaPipe's normal through a low quantile of the palm
+    keypoints' heights (the object raises those it covers, never lowers them)."""
+    n = np.asarray(hand_normal, dtype=float)
+    n = n / np.linalg.norm(n)
+    polygon = np.zeros(valid.shape, dtype=np.uint8)
+    hull = cv2.convexHull(np.round(keypoints_roi[list(cfg.palm_keypoints)]).astype(np.int32))
+    cv2.fillConvexPoly(polygon, hull, 1)
+    inside = points[valid & polygon.astype(bool)]
+    if len(inside) > cfg.palm_plane_max_points:
+        inside = inside[:: len(inside) // cfg.palm_plane_max_points + 1]
+    fit = palm_plane_from_depth(inside, cfg.palm_plane_threshold, cfg.palm_plane_iterations, cfg.palm_plane_min_inliers)
+    if fit is not None and np.degrees(np.arccos(np.clip(fit[1] @ n, -1, 1))) <= cfg.palm_plane_max_angle:
+        return PalmPlane(*fit)
+    h, w = valid.shape
+    kp = np.round(keypoints_roi[list(cfg.palm_keypoints)]).astype(int)
+    ok = (kp[:, 0] >= 0) & (kp[:, 0] < w) & (kp[:, 1] >= 0) & (kp[:, 1] < h)
+    kp = kp[ok]
+    kp = kp[valid[kp[:, 1], kp[:, 0]]]
+    if len(kp) == 0:
+        raise PerceptionError("no valid depth at the palm keypoints: no palm plane")
+    at = points[kp[:, 1], kp[:, 0]]
+    heights = at @ n
+    return PalmPlane(at[np.argsort(heights)[int(cfg.palm_quantile * (len(at) - 1))]], n)
+
+
+class DepthSegmenter:
+    """The object = what stands on the palm by more than ``object_margin`` and is no finger."""
+
+    def __init__(self, cfg: SegmentConfig) -> None:
+        self.cfg = cfg
+
+    def segment(self, inp: SegmentInput) -> np.ndarray:
+        above = inp.valid & (inp.plane.heights(inp.points) > self.cfg.object_margin)
+        fingers = finger_mask(
+            inp.valid.shape, inp.keypoints_roi, self.cfg.finger_keypoints, self.cfg.finger_radius * inp.px_per_m
+        )
+        return above & ~fingers
+
+
+def combine_masks(
+    masks: np.ndarray,
+    names: list[str],
+    keypoints_roi: np.ndarray,
+    excluded: tuple[str, ...],
+    max_keypoint_share: float,
+) -> np.ndarray:
+    """The original's YOLO post-processing: drop excluded classes (person, furniture...) and masks
+    that cover the hand keypoints (the hand itself), take the union of the rest."""
+    masks = np.asarray(masks, dtype=bool)
+    union = np.zeros(masks.shape[1:], dtype=bool)
+    h, w = union.shape
+    kp = np.round(keypoints_roi).astype(int)
+    kp = kp[(kp[:, 0] >= 0) & (kp[:, 0] < w) & (kp[:, 1] >= 0) & (kp[:, 1] < h)]
+    for mask, name in zip(masks, names, strict=True):
+        if name in excluded:
+            continue
+        if len(kp) and mask[kp[:, 1], kp[:, 0]].mean() > max_keypoint_share:
+            continue
+        union |= mask
+    return union
+
+
+class YoloSegmenter:
+    """YOLOv8-seg instance masks on the ROI crop (the original's segmenter), offline weights only."""
+
+    def __init__(self, cfg: SegmentConfig) -> None:
+        try:
+            from ultralytics import YOLO
+        except ImportError as exc:
+            raise ConfigError("segment.method 'yolo' needs the ultralytics package") from exc
+        if not cfg.yolo_weights:
+            raise ConfigError("segment.method 'yolo' needs segment.yolo_weights (a local file)")
+        self.cfg = cfg
+        self.model = YOLO(cfg.yolo_weights)
+
+    def segment(self, inp: SegmentInput) -> np.ndarray:
+        u0, v0, u1, v1 = inp.roi
+        crop = np.ascontiguousarray(inp.rgb[v0:v1, u0:u1, ::-1])  # ultralytics expects BGR arrays
+        result = self.model.predict(crop, conf=self.cfg.yolo_confidence, retina_masks=True, verbose=False)[0]
+        if result.masks is None:
+            return np.zeros(inp.valid.shape, dtype=bool)
+        masks = result.masks.data.cpu().numpy() > 0.5
+        names = [result.names[int(c)] for c in result.boxes.cls.cpu().numpy()]
+        union = combine_masks(
+            masks, names, inp.keypoints_roi, self.cfg.yolo_excluded_classes, self.cfg.yolo_max_keypoint_share
+        )
+        return union & inp.valid
+
+
+def make_segmenter(cfg: SegmentConfig) -> Segmenter:
+    """The configured segmenter; an unknown method is a configuration error."""
+    if cfg.method == "depth":
+        return DepthSegmenter(cfg)
+    if cfg.method == "yolo":
+        return YoloSegmenter(cfg)
+    raise ConfigError(f"segment.method {cfg.method!r}: expected 'depth' or 'yolo'")
+
+
+@dataclass(frozen=True)
+class Extraction:
+    """What object_extractor publishes for one frame."""
+
+    hand_pose: np.ndarray  # 4x4 in the camera frame, z = palm normal
+    roi: tuple[int, int, int, int]
+    object_depth: np.ndarray  # full-size depth [m], 0 off the object
+    object_pixels: int
+
+
+def extract(
+    rgb: np.ndarray,
+    depth: np.ndarray,
+    keypoints: np.ndarray,
+    hand_normal: np.ndarray,
+    intr: Intrinsics,
+    cfg: PerceptionConfig,
+    segmenter: Segmenter,
+) -> Extraction:
+    """object_extractor's work for one synchronised frame; raises PerceptionError on bad input."""
+    kps = np.asarray(keypoints, dtype=float)
+    if kps.shape != (21, 2) or not np.all(np.isfinite(kps)):
+        raise PerceptionError(f"expected 21 finite keypoints, got shape {kps.shape}")
+    if depth.shape != (intr.height, intr.width) or rgb.shape[:2] != depth.shape:
+        sizes = f"{rgb.shape[:2]}, {depth.shape}"
+        raise PerceptionError(f"image sizes {sizes} differ from camera_info {intr.width}x{intr.height}")
+    normal = np.asarray(hand_normal, dtype=float)
+    if normal.shape != (3,) or not np.all(np.isfinite(normal)) or np.linalg.norm(normal) < 1e-6:
+        raise PerceptionError(f"hand plane normal {normal} is not a direction")
+    position = hand_position(depth, intr, kps, cfg.extractor)
+    roi = cube_roi(intr, position, cfg.extractor.cube_delta)
+    if roi is None:
+        raise PerceptionError("the region of interest is outside the image")
+    points, valid = roi_points(depth, intr, roi)
+    valid &= np.abs(points - position.astype(np.float32)).max(axis=-1) <= cfg.extractor.cube_delta
+    kps_roi = kps - np.array(roi[:2], dtype=float)
+    plane = palm_plane(points, valid, kps_roi, normal, cfg.segment)
+    inp = SegmentInput(rgb, roi, kps, plane, points, valid, intr.fx / position[2])
+    mask = segmenter.segment(inp)
+    u0, v0, u1, v1 = roi
+    object_depth = np.zeros(depth.shape, dtype=np.float32)
+    object_depth[v0:v1, u0:u1][mask] = depth[v0:v1, u0:u1][mask]
+    # The hand pose sits on the palm surface under the knuckle pixel (the same point as eq. 2.1
+    # when the knuckles are visible; the palm, not the object's top, when the object covers them).
+    ray = position / np.linalg.norm(position)
+    along = ray @ plane.normal
+    on_palm = ray * (plane.point @ plane.normal) / along if abs(along) > 1e-6 else position
+    return Extraction(hand_frame(on_palm, plane.normal, kps, intr), roi, object_depth, int(mask.sum()))
