@@ -1,0 +1,270 @@
+"""What the motion node does with targets, events and joint states (thesis Algorithms 3-4, 8-13).
+
+The node only converts messages; everything it decides is here, with time passed in as a
+number so that a test can play a whole handover without ROS. One base class holds what both
+strategies share (the joint-state watchdog, the near_target / target_reached checks of
+Algorithms 4 and 12, the grasp sequence and the return home); the two strategies differ in
+what a new target or a move-away request does:
+
+- :class:`ReactiveStrategy` (Algorithms 3, 8, 9): a target arriving while TRACKING stops the
+  arm and replans from where it is, moving or not, including on its way home after a retreat.
+  Where Algorithm 9 stopped on one target message and planned on the next, the stop and the
+  new plan go out as one trajectory, continuous in velocity.
+- :class:`BaselineStrategy` (Algorithms 10-13): a target arriving while a motion is in
+  progress sends the arm all the way home first, and only then plans to the latest target;
+  while MOVING, a target further than ``baseline_thr`` from the one being reached sends
+  hand_moved (Algorithm 11 compares consecutive messages, which a slow drift never trips; here
+  the comparison is with the target the arm is moving to).
+
+End of a grasp: target_reached -> stop, close the hand, wait ``close_time``, go home, publish
+``end`` and, with ``start_after_end``, ``start`` (MOVING_DOWN -> IDLE) so that the next cycle
+begins by itself. In keep_reaching mode target_reached does not grasp: the arm stays and the
+next target (TRACKING again) moves it on.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from handover.config import Config
+from handover.fsm import Event, State
+from handover.motion.planner import MotionPlanner, PlanningError
+from handover.motion.timing import Trajectory
+
+# Not an FSM event (no transition uses it): tells the other nodes and the experiment logs that
+# a target could not be planned to and the arm did not move.
+MOTION_FAILED = "motion_failed"
+
+
+class Mode(enum.Enum):
+    """What the arm is doing, as far as the strategy is concerned."""
+
+    NONE = "none"  # standing (or finishing a trajectory nobody waits for)
+    TO_TARGET = "to_target"  # motion_in_progress of the thesis
+    TO_HOME = "to_home"  # retreat of Algorithm 8 (motion_to_home)
+    GRASPING = "grasping"  # stopped at the target, the hand closing
+    HOME_AFTER_GRASP = "home_after_grasp"  # the end of a handover: `end` when home
+    HOME_THEN_TARGET = "home_then_target"  # baseline: all the way home, then the pending target
+
+
+@dataclass
+class Actions:
+    """What the node must do after one call: send, publish, command, log."""
+
+    trajectory: Trajectory | None = None  # replaces the running one; starts at the call's `now`
+    stop: bool = False  # send an empty trajectory: the controller stops by itself
+    events: list[str] = field(default_factory=list)
+    gripper: float | None = None  # finger width [m] to command
+    warnings: list[str] = field(default_factory=list)
+
+
+class MotionPolicy:
+    """The shared part of both strategies; subclasses define on_target and on_move_away."""
+
+    def __init__(self, cfg: Config, planner: MotionPlanner):
+        self.cfg, self.m, self.planner = cfg, cfg.motion, planner
+        self.robot = planner.robot
+        self.state = State.STOPPED
+        self._state_seq = 0
+        self.mode = Mode.NONE
+        self.target: np.ndarray | None = None  # the pose the arm is moving to (4x4)
+        self.pending: np.ndarray | None = None  # baseline: the target to plan to once home
+        self._q: np.ndarray | None = None
+        self._v: np.ndarray | None = None
+        self._stamp = -np.inf
+        self._traj: Trajectory | None = None
+        self._traj_start = 0.0
+        self._started_seq = -1
+        self._near_sent = False
+        self._grasp_until = 0.0
+        self._hand_open: bool | None = None
+        self._last_failure = -np.inf
+
+    # -- inputs ----------------------------------------------------------------------------
+    def on_state(self, state: State) -> None:
+        self.state = state
+        self._state_seq += 1
+
+    def on_joint_state(self, q: np.ndarray, v: np.ndarray, now: float) -> None:
+        self._q, self._v, self._stamp = np.asarray(q, dtype=float), np.asarray(v, dtype=float), now
+
+    def on_event(self, event: Event, now: float) -> Actions:
+        if event is Event.MOVING_AWAY_TO_HOME and self.mode not in (Mode.GRASPING, Mode.HOME_AFTER_GRASP):
+            return self.on_move_away(now)
+        return Actions()
+
+    def on_target(self, target: np.ndarray, now: float) -> Actions:
+        raise NotImplementedError
+
+    def on_move_away(self, now: float) -> Actions:
+        raise NotImplementedError
+
+    # -- the periodic check (Algorithms 4 and 12, the watchdog, the grasp sequence) --------
+    def on_tick(self, now: float) -> Actions:
+        out = Actions()
+        if not self.fresh(now):
+            if self._traj is not None or self.mode is not Mode.NONE:
+                out.stop = True
+                out.warnings.append("joint states missing or stale: stopping the arm")
+                self._traj, self.mode = None, Mode.NONE
+            return out
+        running = self._traj is not None and now < self._traj_start + self._traj.duration
+        if not running:
+            self._traj = None
+        if self.mode is Mode.TO_TARGET and self.state in (State.MOVING, State.REACHING):
+            self._check_target(now, out)
+        elif self.mode is Mode.GRASPING and now >= self._grasp_until:
+            self._go(now, out, Mode.HOME_AFTER_GRASP, home=True)
+        elif not running and self.mode in (Mode.TO_HOME, Mode.HOME_AFTER_GRASP, Mode.HOME_THEN_TARGET):
+            self._arrived_home(now, out)
+        return out
+
+    def _check_target(self, now: float, out: Actions) -> None:
+        distance = float(np.linalg.norm(self.robot.tcp(self._q)[:3, 3] - self.target[:3, 3]))
+        if distance < self.m.near_target and not self._near_sent and self.state is State.MOVING:
+            out.events.append(Event.NEAR_TARGET)
+            self._near_sent = True
+        if distance >= self.m.target_reached:
+            return
+        out.events.append(Event.TARGET_REACHED)
+        if self.cfg.fsm.keep_reaching:
+            self.mode = Mode.NONE
+            return
+        out.trajectory = self._send(self.planner.stop(*self.current(now)), now)
+        out.gripper = self._gripper(False)
+        self.mode, self._grasp_until = Mode.GRASPING, now + self.m.gripper.close_time
+
+    def _arrived_home(self, now: float, out: Actions) -> None:
+        if np.max(np.abs(self._q - self.robot.home)) > self.m.home_tolerance:
+            return  # the trajectory is over but the arm has not settled yet
+        mode, self.mode = self.mode, Mode.NONE
+        if mode is Mode.HOME_AFTER_GRASP:
+            out.events.append(Event.END)
+            if self.m.start_after_end:
+                out.events.append(Event.START)
+        elif mode is Mode.HOME_THEN_TARGET and self.pending is not None and self.state is State.TRACKING:
+            target, self.pending = self.pending, None
+            self._go(now, out, Mode.TO_TARGET, target=target)
+
+    # -- helpers ---------------------------------------------------------------------------
+    def fresh(self, now: float) -> bool:
+        """Joint states exist and are recent: the only condition under which the arm may move."""
+        return self._q is not None and now - self._stamp <= self.m.joint_state_timeout
+
+    def current(self, now: float) -> tuple[np.ndarray, np.ndarray]:
+        """Where the arm is and how it moves: the commanded state while a trajectory runs
+        (what the controller tracks), else the measured joints."""
+        if self._traj is not None and now < self._traj_start + self._traj.duration:
+            return self._traj.sample(now - self._traj_start)
+        return self._q.copy(), self._v.copy()
+
+    def _send(self, traj: Trajectory, now: float) -> Trajectory:
+        self._traj, self._traj_start = traj, now
+        return traj
+
+    def _gripper(self, open_: bool) -> float | None:
+        """The width to command, or None when the hand is already there."""
+        if self._hand_open is open_:
+            return None
+        self._hand_open = open_
+        g = self.m.gripper
+        return g.open_width if open_ else g.closed_width
+
+    def _go(self, now: float, out: Actions, mode: Mode, target: np.ndarray | None = None, home: bool = False) -> bool:
+        """Plan from the current state to ``target`` (4x4) or home; on failure stop, log, report."""
+        if not self.fresh(now):
+            return self._fail(now, out, "no fresh joint states: not planning from a guess")
+        q, v = self.current(now)
+        try:
+            traj = self.planner.to_joints(q, v, self.robot.home) if home else self.planner.to_pose(q, v, target)
+        except PlanningError as err:
+            if self._traj is not None:
+                out.trajectory = self._send(self.planner.stop(q, v), now)
+            self.mode = Mode.NONE
+            return self._fail(now, out, f"cannot plan {'home' if home else 'to the target'}: {err}")
+        out.trajectory = self._send(traj, now)
+        self.mode = mode
+        if mode is Mode.TO_TARGET:
+            self.target, self._near_sent, self._started_seq = target, False, self._state_seq
+            out.events.append(Event.MOTION_STARTED)
+            out.gripper = self._gripper(True)
+        return True
+
+    def _fail(self, now: float, out: Actions, why: str) -> bool:
+        out.warnings.append(why)
+        if now - self._last_failure >= self.m.failure_period:
+            out.events.append(MOTION_FAILED)
+            self._last_failure = now
+        return False
+
+    def _already_there(self, target: np.ndarray) -> bool:
+        """keep_reaching: the arm rests at this target already; planning again would only loop
+        motion_started / target_reached while the hand stays still."""
+        if not self.cfg.fsm.keep_reaching or self.mode is not Mode.NONE or self._q is None:
+            return False
+        return float(np.linalg.norm(self.robot.tcp(self._q)[:3, 3] - target[:3, 3])) < self.m.target_reached
+
+    def _awaiting_moving(self) -> bool:
+        """motion_started is out but no /state has arrived since: a target now is not a change."""
+        return self.mode is Mode.TO_TARGET and self._started_seq == self._state_seq
+
+
+class ReactiveStrategy(MotionPolicy):
+    """The proposed strategy: replan from the current state (Algorithms 3, 8, 9)."""
+
+    def on_target(self, target: np.ndarray, now: float) -> Actions:
+        out = Actions()
+        if self.state is not State.TRACKING or self._awaiting_moving():
+            return out
+        if self.mode in (Mode.GRASPING, Mode.HOME_AFTER_GRASP) or self._already_there(target):
+            return out
+        self._go(now, out, Mode.TO_TARGET, target=target)
+        return out
+
+    def on_move_away(self, now: float) -> Actions:
+        """Algorithm 8: stop and head home so the camera sees the hand; a target redirects it."""
+        out = Actions()
+        self._go(now, out, Mode.TO_HOME, home=True)
+        return out
+
+
+class BaselineStrategy(MotionPolicy):
+    """The baseline: home first, then the new target (Algorithms 10-13)."""
+
+    def on_target(self, target: np.ndarray, now: float) -> Actions:
+        out = Actions()
+        if self.mode in (Mode.GRASPING, Mode.HOME_AFTER_GRASP):
+            return out
+        if self.state is State.MOVING and self.mode is Mode.TO_TARGET:
+            moved = float(np.linalg.norm(target[:3, 3] - self.target[:3, 3]))
+            if moved > self.m.baseline_thr:
+                out.events.append(Event.HAND_MOVED)
+            return out
+        if self.state is not State.TRACKING or self._awaiting_moving():
+            return out
+        if self.mode is Mode.HOME_THEN_TARGET:
+            self.pending = target  # on the way home already: remember the latest target
+        elif self.mode in (Mode.TO_TARGET, Mode.TO_HOME):
+            self.pending = target
+            self._go(now, out, Mode.HOME_THEN_TARGET, home=True)
+        elif not self._already_there(target):
+            self._go(now, out, Mode.TO_TARGET, target=target)
+        return out
+
+    def on_move_away(self, now: float) -> Actions:
+        """Algorithm 13: head home; the arm must arrive there before any new target."""
+        out = Actions()
+        self.pending = None
+        self._go(now, out, Mode.HOME_THEN_TARGET, home=True)
+        return out
+
+
+def make_policy(cfg: Config, planner: MotionPlanner | None = None) -> MotionPolicy:
+    """The strategy ``motion.strategy`` names (reactive or baseline)."""
+    strategies = {"reactive": ReactiveStrategy, "baseline": BaselineStrategy}
+    if cfg.motion.strategy not in strategies:
+        raise ValueError(f"motion.strategy {cfg.motion.strategy!r} is not one of {sorted(strategies)}")
+    return strategies[cfg.motion.strategy](cfg, planner or MotionPlanner(cfg.motion))

@@ -1,0 +1,175 @@
+"""Time parameterisation (TOPP-RA), the smooth stop, and sampled joint trajectories.
+
+TOPP-RA's ``ParametrizeConstAccel`` is used because its output stays inside the velocity and
+acceleration limits; the default spline parametrizer overshot the acceleration by up to 1.27x
+(PLATFORM.md). Limits are the Panda's (SPEC 8) times the selected profile's scaling.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+import toppra
+import toppra.algorithm
+import toppra.constraint
+
+from handover.config import MotionConfig, TimingConfig
+
+toppra.setup_logging("WARNING")
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Per-joint velocity [rad/s] and acceleration [rad/s^2] bounds, already scaled."""
+
+    velocity: np.ndarray
+    acceleration: np.ndarray
+
+    @classmethod
+    def from_config(cls, cfg: MotionConfig, profile: str | None = None) -> Limits:
+        """The limits of ``profile`` (default: the configured one) from ``motion.profiles``."""
+        scaling = getattr(cfg.profiles, profile or cfg.profile)
+        return cls(
+            np.asarray(cfg.velocity_limits, dtype=float) * scaling.velocity_scaling,
+            np.asarray(cfg.acceleration_limits, dtype=float) * scaling.acceleration_scaling,
+        )
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """Joint samples against time from the trajectory's start (what one JointTrajectory carries)."""
+
+    times: np.ndarray  # (N,) [s], times[0] == 0
+    positions: np.ndarray  # (N, 7) [rad]
+    velocities: np.ndarray  # (N, 7) [rad/s]
+    accelerations: np.ndarray  # (N, 7) [rad/s^2]
+
+    @property
+    def duration(self) -> float:
+        return float(self.times[-1])
+
+    @property
+    def end(self) -> np.ndarray:
+        return self.positions[-1]
+
+    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Position and velocity at ``t`` (cubic Hermite between samples, held after the end)."""
+        if t >= self.times[-1]:
+            return self.positions[-1].copy(), np.zeros_like(self.positions[-1])
+        if t <= 0.0:
+            return self.positions[0].copy(), self.velocities[0].copy()
+        i = bisect.bisect_right(self.times, t) - 1
+        h = self.times[i + 1] - self.times[i]
+        s = (t - self.times[i]) / h
+        p0, p1 = self.positions[i], self.positions[i + 1]
+        m0, m1 = self.velocities[i] * h, self.velocities[i + 1] * h
+        s2, s3 = s * s, s * s * s
+        q = (2 * s3 - 3 * s2 + 1) * p0 + (s3 - 2 * s2 + s) * m0 + (-2 * s3 + 3 * s2) * p1 + (s3 - s2) * m1
+        dq = ((6 * s2 - 6 * s) * p0 + (3 * s2 - 4 * s + 1) * m0 + (-6 * s2 + 6 * s) * p1 + (3 * s2 - 2 * s) * m1) / h
+        return q, dq
+
+    def then(self, other: Trajectory) -> Trajectory:
+        """This trajectory followed by ``other`` (which must start where this one ends)."""
+        return Trajectory(
+            np.concatenate((self.times, other.times[1:] + self.duration)),
+            np.concatenate((self.positions, other.positions[1:])),
+            np.concatenate((self.velocities, other.velocities[1:])),
+            np.concatenate((self.accelerations, other.accelerations[1:])),
+        )
+
+
+def time_parameterize(path: np.ndarray, limits: Limits, cfg: TimingConfig) -> Trajectory:
+    """Time-optimal rest-to-rest timing of a (N, 7) waypoint path within ``limits`` (TOPP-RA).
+
+    The path parameter is the cumulative joint distance, so the spline through densified
+    waypoints stays near the checked polyline; a two-point path stays an exact line.
+    """
+    path = np.asarray(path, dtype=float)
+    length = np.concatenate(([0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))))
+    if length[-1] < 1e-9:
+        return hold(path[0])
+    spline = toppra.SplineInterpolator(length, path)
+    vlim = np.column_stack((-limits.velocity, limits.velocity))
+    alim = np.column_stack((-limits.acceleration, limits.acceleration))
+    instance = toppra.algorithm.TOPPRA(
+        [toppra.constraint.JointVelocityConstraint(vlim), toppra.constraint.JointAccelerationConstraint(alim)],
+        spline,
+        gridpoints=np.linspace(0.0, length[-1], cfg.gridpoints),
+        parametrizer="ParametrizeConstAccel",
+    )
+    timed = instance.compute_trajectory(0.0, 0.0)
+    if timed is None:
+        raise RuntimeError("TOPP-RA found no time parameterisation")
+    n = max(2, math.ceil(timed.duration / cfg.sample_period) + 1)
+    ts = np.linspace(0.0, timed.duration, n)
+    positions = timed(ts)
+    positions[0], positions[-1] = path[0], path[-1]
+    velocities = timed(ts, 1)
+    velocities[0] = velocities[-1] = 0.0
+    return Trajectory(ts, positions, velocities, timed(ts, 2))
+
+
+def hold(q: np.ndarray) -> Trajectory:
+    """A trajectory that stays at ``q`` (one sample)."""
+    q = np.asarray(q, dtype=float)
+    zero = np.zeros((1, len(q)))
+    return Trajectory(np.zeros(1), q[None, :].copy(), zero, zero.copy())
+
+
+def stop_trajectory(q: np.ndarray, v: np.ndarray, limits: Limits, cfg: TimingConfig) -> Trajectory:
+    """Decelerate from (q, v) to rest along v, every joint at a constant rate within its limit.
+
+    All joints share the stop time T = max_i |v_i| / a_i, so the motion stays on the line the
+    arm was heading along and no joint exceeds its acceleration limit.
+    """
+    q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
+    if np.max(np.abs(v)) < cfg.stop_min_speed:
+        return hold(q)
+    stop_time = float(np.max(np.abs(v) / limits.acceleration))
+    n = max(2, math.ceil(stop_time / cfg.sample_period) + 1)
+    ts = np.linspace(0.0, stop_time, n)[:, None]
+    decel = -v / stop_time
+    positions = q + v * ts + 0.5 * decel * ts * ts
+    velocities = v + decel * ts
+    velocities[-1] = 0.0
+    return Trajectory(ts[:, 0], positions, velocities, np.repeat(decel[None, :], n, axis=0))
+
+
+class JointHistory:
+    """Recent joint states by time, to know where the arm was at a camera frame's stamp."""
+
+    def __init__(self, horizon: float):
+        self.horizon = horizon
+        self._times: deque[float] = deque()
+        self._positions: deque[np.ndarray] = deque()
+
+    def add(self, t: float, q: np.ndarray) -> None:
+        if self._times and t <= self._times[-1]:
+            if t < self._times[-1] - self.horizon:  # time jumped back (a bag restarted): start over
+                self._times.clear()
+                self._positions.clear()
+            else:
+                return
+        self._times.append(t)
+        self._positions.append(np.asarray(q, dtype=float))
+        while self._times and self._times[0] < t - self.horizon:
+            self._times.popleft()
+            self._positions.popleft()
+
+    def at(self, t: float, tolerance: float) -> np.ndarray | None:
+        """Joints at ``t``, interpolated linearly; None when ``t`` is further than ``tolerance``
+        outside the stored span (never a guess from stale data)."""
+        if not self._times or t < self._times[0] - tolerance or t > self._times[-1] + tolerance:
+            return None
+        times = list(self._times)
+        i = bisect.bisect_right(times, t)
+        if i == 0:
+            return self._positions[0].copy()
+        if i == len(times):
+            return self._positions[-1].copy()
+        s = (t - times[i - 1]) / (times[i] - times[i - 1])
+        return (1 - s) * self._positions[i - 1] + s * self._positions[i]
