@@ -10,10 +10,13 @@ generate_messages(DEPENDENCIES geometry_msgs std_msgs)
 
 catkin_package(CATKIN_DEPENDS geometry_msgs message_runtime std_msgs)
 
-# Every file in nodes/ is an executable node (no .py suffix); catkin wraps them so that they
-# run with the interpreter the workspace was configured with (the venv's, see scripts/setup.sh).
-file(GLOB HANDOVER_NODES RELATIVE ${PROJECT_SOURCE_DIR} nodes/*)
-catkin_install_python(PROGRAMS ${HANDOVER_NODES} DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+# The executables in nodes/ (no .py suffix); catkin wraps them so that they run with the
+# interpreter the workspace was configured with (the venv's, see scripts/setup.sh).
+catkin_install_python(
+  PROGRAMS
+    nodes/fsm
+  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION}
+)
 
 install(DIRECTORY config launch rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 

@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# make test: lint, the library tests (pytest, no ROS master) and the graph tests (rostest, each
+# with a master of its own). Prints one summary line and exits non-zero on any failure.
+set -o pipefail
+ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+cd "$ROOT"
+# shellcheck disable=SC1091
+source ws/env.sh
+set -u
+RESULTS="$ROOT/ws/test-results"
+rm -rf "$RESULTS" && mkdir -p "$RESULTS"
+passed=0 failed=0 skipped=0
+failures=()
+record() {  # name status
+  if [ "$2" -eq 0 ]; then passed=$((passed + 1)); else failed=$((failed + 1)); failures+=("$1"); fi
+}
+
+echo "== lint: ruff, catkin_lint"
+ruff check --quiet src nodes test scripts; record ruff $?
+catkin_lint -q -W2 --strict ws/src/handover 2>&1 | grep -v "rosdep"; record catkin_lint "${PIPESTATUS[0]}"
+
+echo "== library tests (pytest)"
+python3 -m pytest -q --junitxml="$RESULTS/pytest.xml" test
+status=$?
+if [ -f "$RESULTS/pytest.xml" ]; then
+  read -r t f e s < <(python3 - "$RESULTS/pytest.xml" <<'PY'
+import sys, xml.etree.ElementTree as ET
+r = ET.parse(sys.argv[1]).getroot()
+s = r if r.tag == "testsuite" else r.find("testsuite")
+print(*(int(s.get(k, 0)) for k in ("tests", "failures", "errors", "skipped")))
+PY
+)
+  passed=$((passed + t - f - e - s)) failed=$((failed + f + e)) skipped=$((skipped + s))
+  [ $((f + e)) -eq 0 ] && [ "$status" -ne 0 ] && { failed=$((failed + 1)); failures+=("pytest exit $status"); }
+  [ $((f + e)) -gt 0 ] && failures+=("pytest: $((f + e)) failed")
+else
+  record "pytest (no results)" 1
+fi
+
+echo "== graph tests (rostest)"
+for t in test/graph/*.test; do
+  name=$(basename "$t" .test)
+  log="$RESULTS/rostest-$name.log"
+  timeout 900 rostest --text --results-base-dir "$RESULTS/rostest" "$t" > "$log" 2>&1
+  status=$?
+  n=$(grep -aoP '^ \* TESTS: \K[0-9]+' "$log" | tail -1)
+  echo "rostest $name: $( [ "$status" -eq 0 ] && echo ok || echo "FAILED (see $log)" ), ${n:-0} test(s)"
+  [ "$status" -eq 0 ] || tail -n 40 "$log"
+  if [ "$status" -eq 0 ] && [ "${n:-0}" -gt 0 ]; then passed=$((passed + n)); else record "rostest $name" 1; fi
+done
+
+[ ${#failures[@]} -eq 0 ] || printf 'failed: %s\n' "${failures[@]}"
+echo "summary: $passed passed, $failed failed, $skipped skipped"
+[ "$failed" -eq 0 ]
