@@ -1,0 +1,66 @@
+"""What the four perception nodes share: the latched /state, camera_info, events, throttled warnings."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import rospy
+from sensor_msgs.msg import CameraInfo
+from std_msgs.msg import String
+
+from handover.camera import Intrinsics
+from handover.fsm import Event, State
+from handover.ros.convert import intrinsics
+
+CAMERA_INFO = "/camera/aligned_depth_to_color/camera_info"
+
+
+def colour_topic() -> str:
+    """The node's colour input: the occluded image when ``~occlusion`` is set (thesis 3.3)."""
+    return "/projected_rgb_topic" if rospy.get_param("~occlusion", False) else "/camera/color/image_raw"
+
+
+def warn(node: str, text: str) -> None:
+    """A bad-input line, at most every 2 s per call site: bad frames never kill a node."""
+    rospy.logwarn_throttle(2.0, f"{node}: {text}")
+
+
+class StateListener:
+    """The FSM's current state from the latched /state; ``on_change`` re-arms one-shot events."""
+
+    def __init__(self, on_change: Callable[[], None] | None = None) -> None:
+        self.state: State | None = None
+        self._on_change = on_change
+        rospy.Subscriber("/state", String, self._on_state, queue_size=10)
+
+    def _on_state(self, msg: String) -> None:
+        try:
+            state = State(msg.data.strip())
+        except ValueError:
+            rospy.logwarn_throttle(5.0, f"unknown state {msg.data!r} ignored")
+            return
+        if state is not self.state:
+            self.state = state
+            if self._on_change is not None:
+                self._on_change()
+
+
+class CameraInfoCache:
+    """The latest intrinsics; None until the first camera_info arrives."""
+
+    def __init__(self) -> None:
+        self.intr: Intrinsics | None = None
+        rospy.Subscriber(CAMERA_INFO, CameraInfo, self._on_info, queue_size=1)
+
+    def _on_info(self, msg: CameraInfo) -> None:
+        if msg.width > 0 and msg.height > 0 and msg.K[0] > 0:
+            self.intr = intrinsics(msg)
+
+
+class EventPublisher:
+    def __init__(self) -> None:
+        self._pub = rospy.Publisher("/event", String, queue_size=10)
+
+    def __call__(self, event: Event) -> None:
+        rospy.loginfo(f"event {event.value}")
+        self._pub.publish(event.value)

@@ -1,0 +1,54 @@
+"""The ``pose_planner`` node: /3d_object_bb + /state -> /pose_target, /pose_target_typed and
+object_seen / object_lost / hand_moved on /event (SPEC 2, 4, 5; thesis Algorithm 2). The box
+goes to panda_link0 through tf2 (static transforms from the bag or the launch)."""
+
+from __future__ import annotations
+
+import numpy as np
+import rospy
+import tf2_ros
+from geometry_msgs.msg import PoseStamped
+
+from handover.msg import BoundingBox3DStamped, PoseStampedTyped
+from handover.perception.target import PosePlanner
+from handover.ros.convert import matrix_to_pose, pose_to_matrix, transform_to_matrix
+from handover.ros.params import load_config
+from handover.ros.perception_glue import EventPublisher, StateListener, warn
+
+NAME = "pose_planner"
+
+
+def main() -> None:
+    rospy.init_node(NAME)
+    config = load_config()
+    base = config.frames.base
+    planner = PosePlanner(config.perception.target)
+    state = StateListener(planner.state_changed)
+    send = EventPublisher()
+    buffer = tf2_ros.Buffer()
+    tf2_ros.TransformListener(buffer)
+    target_pub = rospy.Publisher("/pose_target", PoseStamped, queue_size=1)
+    typed_pub = rospy.Publisher("/pose_target_typed", PoseStampedTyped, queue_size=1)
+
+    def on_box(msg: BoundingBox3DStamped) -> None:
+        size = np.array((msg.size.x, msg.size.y, msg.size.z))
+        box_pose = None
+        if np.all(size > 0):
+            try:
+                tf = buffer.lookup_transform(base, msg.header.frame_id, msg.header.stamp, rospy.Duration(0.05))
+            except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException) as exc:
+                warn(NAME, f"no transform {msg.header.frame_id} -> {base}: {exc}")
+                return
+            box_pose = transform_to_matrix(tf.transform) @ pose_to_matrix(msg.center)
+        events, target = planner.on_box(state.state, box_pose, size, float(msg.probability))
+        for event in events:
+            send(event)
+        if target is None:
+            return
+        pose = PoseStamped(pose=matrix_to_pose(target.pose))
+        pose.header.stamp, pose.header.frame_id = msg.header.stamp, base
+        target_pub.publish(pose)
+        typed_pub.publish(PoseStampedTyped(posestamped=pose, lateral=target.lateral))
+
+    rospy.Subscriber("/3d_object_bb", BoundingBox3DStamped, on_box, queue_size=1)
+    rospy.spin()
