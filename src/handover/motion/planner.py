@@ -19,6 +19,8 @@ from handover.config import MotionConfig, PlannerConfig
 from handover.motion.robot import PandaRobot
 from handover.motion.timing import Limits, Trajectory, stop_trajectory, time_parameterize
 
+_seeded: list[int] = []
+
 
 class PlanningError(RuntimeError):
     """No collision-free joint path between the two states (the message says why)."""
@@ -30,7 +32,9 @@ class JointPlanner:
     def __init__(self, robot: PandaRobot, cfg: PlannerConfig):
         self.robot, self.cfg = robot, cfg
         ou.setLogLevel(ou.LOG_WARN)
-        ou.RNG.setSeed(cfg.seed)
+        if not _seeded:  # OMPL's seed can be set only before its first random number
+            ou.RNG.setSeed(cfg.seed)
+            _seeded.append(cfg.seed)
         n = len(robot.lower)
         self.space = ob.RealVectorStateSpace(n)
         bounds = ob.RealVectorBounds(n)
@@ -107,6 +111,9 @@ class MotionPlanner:
         """From (q, v) to the TCP at the 4x4 ``target`` (keep-out under it), via the joints nearest q."""
         stop = self.stop(q, v)
         self.robot.set_keepout(target[:3, 3])
+        if not self.robot.is_valid(stop.end):
+            # the hand moved in under the arm: a keep-out around the arm would only trap it
+            self.robot.set_keepout(None)
         goal = self.robot.ik(target, stop.end)
         if goal is None:
             raise PlanningError(f"no collision-free IK solution for the target at {np.round(target[:3, 3], 3)}")

@@ -11,6 +11,7 @@ geometry inflated by ``collision.margin``; :meth:`PandaRobot.touches` is the exa
 from __future__ import annotations
 
 import importlib.metadata
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -195,3 +196,21 @@ class PandaRobot:
     def is_valid(self, q: np.ndarray) -> bool:
         """A state planning may use: inside the joint limits and clear by the margin."""
         return self.within_limits(q) and not self.in_collision(q)
+
+    def sweep_touches(self, positions: np.ndarray, step: float) -> int | None:
+        """Safety re-check of a sampled motion: the first sample index whose sweep touches, or None.
+
+        Between consecutive samples the motion is subdivided until no link origin nor the TCP
+        moves more than ``step`` (2 mm in the issue's test), and every state is checked exactly,
+        without the planning margin.
+        """
+        points = np.array([np.vstack((self.joint_pose_origins(q), self.tcp(q)[None, :3, 3])) for q in positions])
+        for i in range(len(positions)):
+            if i and (n := math.ceil(float(np.max(np.linalg.norm(points[i] - points[i - 1], axis=1))) / step)) > 1:
+                # the origins bound the links' motion only roughly: subdivide twice as finely
+                states = (positions[i - 1] + (positions[i] - positions[i - 1]) * (k / (2 * n)) for k in range(1, 2 * n))
+                if any(self.touches(q) for q in states):
+                    return i
+            if self.touches(positions[i]):
+                return i
+        return None
