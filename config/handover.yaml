@@ -171,10 +171,10 @@ scene:
   tape_long: 0.16           # [m] length of the long arm of a cross (the hand direction)
   tape_short: 0.09          # [m] length of the short arm
   marks:                    # [m, m, deg] x, y in panda_link0 and finger direction (yaw about z) of each cross
-    A: [0.62, 0.24, 200.0]
-    B: [0.45, 0.06, 160.0]
-    C: [0.58, -0.10, 210.0]
-    D: [0.72, 0.06, 180.0]
+    A: [0.62, 0.20, 200.0]
+    B: [0.50, 0.06, 170.0]
+    C: [0.62, -0.10, 150.0]
+    D: [0.74, 0.04, 180.0]
   trajectories:             # [marks] visiting order of each thesis trajectory (SPEC 9)
     N: DACB
     Z: CDBA
@@ -200,7 +200,8 @@ scene:
   transition_speed: 0.35    # [m/s] mean hand speed between marks (minimum-jerk, peak 1.875x)
   sway_period: 4.0          # [s] period of the slow drift while the hand is at a mark
   rest_speed: 0.05          # [m/s] below this hand speed the ground truth says resting
-  palm_height: 0.06         # [m] palm surface above the desk
+  palm_height: 0.08         # [m] palm centre above the desk
+  palm_tilt: 25.0           # [deg] palm normal tilted from vertical toward the camera (the hand is shown to it)
   hand_length: 0.19         # [m] wrist to middle fingertip (sets the scale of the palm photo)
   object_offset: 0.02       # [m] object centre from the knuckle midpoint toward the wrist
   compression: lz4          # [none|bz2|lz4] rosbag chunk compression

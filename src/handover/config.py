@@ -379,6 +379,7 @@ class SceneConfig:
     sway_period: float
     rest_speed: float
     palm_height: float
+    palm_tilt: float
     hand_length: float
     object_offset: float
     compression: str

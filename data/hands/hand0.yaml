@@ -1,0 +1,25 @@
+# The 21 MediaPipe hand keypoints of hand0.jpg, [px] (x right, y down) in the 224x224 photo, found once
+# by the Tasks HandLandmarker (ws/models/hand_landmarker.task, IMAGE mode, score 0.93). The scene
+# generator warps the photo onto the palm and takes keypoints 9 and 13 as the ground-truth knuckles.
+keypoints:
+  - [105.2, 185.8]
+  - [134.4, 171.6]
+  - [154.8, 146.1]
+  - [168.1, 123.6]
+  - [181.9, 106.5]
+  - [125.7, 105.0]
+  - [129.7, 74.0]
+  - [130.3, 55.0]
+  - [128.7, 38.2]
+  - [104.8, 103.0]
+  - [103.1, 66.7]
+  - [101.2, 44.2]
+  - [97.5, 25.4]
+  - [86.6, 110.7]
+  - [77.3, 78.3]
+  - [72.1, 57.6]
+  - [67.3, 39.9]
+  - [71.5, 125.4]
+  - [56.7, 102.2]
+  - [46.8, 86.8]
+  - [38.9, 72.0]
