@@ -14,6 +14,7 @@ catkin_package(CATKIN_DEPENDS geometry_msgs message_runtime std_msgs)
 # interpreter the workspace was configured with (the venv's, see scripts/setup.sh).
 catkin_install_python(
   PROGRAMS
+    nodes/demo
     nodes/fsm
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION}
 )

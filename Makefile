@@ -6,10 +6,10 @@ setup:
 	@bash scripts/setup.sh
 
 demo: setup
-	@bash -c 'source ws/env.sh && rosrun handover demo'
+	@bash -c 'source build/env.sh && rosrun handover demo'
 
 test: setup
 	@bash scripts/test.sh
 
 clean:
-	rm -rf ws
+	rm -rf build

@@ -1,14 +1,14 @@
 #!/usr/bin/env bash
 # One set-up path for the README, the tests and CI. Idempotent: each step checks a stamp and
 # does nothing (and prints nothing) when its inputs have not changed.
-#   ws/venv         Python venv over Debian's ROS (pinned: requirements.txt)
-#   ws/models       the MediaPipe HandLandmarker bundle, built from the mediapipe 0.10.21 wheel
-#   ws/share        a package.xml shim so rviz finds the Panda meshes (PLATFORM.md)
-#   ws/src,devel    the catkin workspace holding this repository
-#   ws/env.sh       the one file to source
+#   build/venv         Python venv over Debian's ROS (pinned: requirements.txt)
+#   build/models       the MediaPipe HandLandmarker bundle, built from the mediapipe 0.10.21 wheel
+#   build/share        a package.xml shim so rviz finds the Panda meshes (PLATFORM.md)
+#   build/src,devel    the catkin workspace holding this repository
+#   build/env.sh       the one file to source
 set -euo pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-WS="$ROOT/ws"
+WS="$ROOT/build"
 VENV="$WS/venv"
 STAMPS="$WS/stamps"
 mkdir -p "$STAMPS"

@@ -5,9 +5,9 @@ set -o pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$ROOT"
 # shellcheck disable=SC1091
-source ws/env.sh
+source build/env.sh
 set -u
-RESULTS="$ROOT/ws/test-results"
+RESULTS="$ROOT/build/test-results"
 rm -rf "$RESULTS" && mkdir -p "$RESULTS"
 passed=0 failed=0 skipped=0
 failures=()
@@ -17,7 +17,7 @@ record() {  # name status
 
 echo "== lint: ruff, catkin_lint"
 ruff check --quiet src nodes test scripts; record ruff $?
-catkin_lint -q -W2 --strict ws/src/handover 2>&1 | grep -v "rosdep"; record catkin_lint "${PIPESTATUS[0]}"
+catkin_lint -q -W2 --strict build/src/handover 2>&1 | grep -v "rosdep"; record catkin_lint "${PIPESTATUS[0]}"
 
 echo "== library tests (pytest)"
 python3 -m pytest -q --junitxml="$RESULTS/pytest.xml" test
