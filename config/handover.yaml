@@ -105,6 +105,8 @@ motion:
   joint_state_timeout: 0.2    # [s] joint states older than this stop the arm and block planning (watchdog)
   tick_rate: 50.0             # [Hz] how often distances to the target and the watchdog are checked
   failure_period: 1.0         # [s] a target that cannot be planned to sends motion_failed at most this often
+  joint_history: 2.0          # [s] joint states kept to interpolate the arm at a camera frame's stamp (/joint_poses)
+  tf_timeout: 0.05            # [s] longest wait for a transform (target frame, camera frame)
   start_after_end: true       # [bool] publish `start` after `end` (MOVING_DOWN -> IDLE) so the next cycle begins by itself
   command_topic: /position_joint_trajectory_controller/command  # [topic] JointTrajectory commands (franka_ros's controller name)
   ik:

@@ -270,6 +270,8 @@ class MotionConfig:
     joint_state_timeout: float
     tick_rate: float
     failure_period: float
+    joint_history: float
+    tf_timeout: float
     start_after_end: bool
     command_topic: str
     ik: IkConfig

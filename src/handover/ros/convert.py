@@ -6,12 +6,17 @@ so images are converted here by hand; it is a few lines per encoding.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
-from geometry_msgs.msg import Pose, Transform
+import rospy
+from geometry_msgs.msg import Pose, PoseArray, Transform
 from sensor_msgs.msg import CameraInfo, Image
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from handover.camera import Intrinsics
 from handover.geometry import matrix_to_quaternion, quaternion_to_matrix
+from handover.motion.timing import Trajectory
 
 _COLOUR = {"rgb8": (np.uint8, 3), "bgr8": (np.uint8, 3), "mono8": (np.uint8, 1)}
 _DEPTH_SCALE = {"16UC1": (np.uint16, 0.001), "mono16": (np.uint16, 0.001), "32FC1": (np.float32, 1.0)}
@@ -110,3 +115,49 @@ def matrix_to_pose(m: np.ndarray) -> Pose:
     q = matrix_to_quaternion(m[:3, :3])
     pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w = (float(v) for v in q)
     return pose
+
+
+def pose_array_to_points(msg: PoseArray) -> np.ndarray:
+    """The positions of a PoseArray as an (N, 3) array (orientations dropped)."""
+    return np.array([(p.position.x, p.position.y, p.position.z) for p in msg.poses], dtype=float).reshape(-1, 3)
+
+
+def trajectory_to_msg(traj: Trajectory, joint_names: Sequence[str], stamp: rospy.Time) -> JointTrajectory:
+    """A sampled joint trajectory as a JointTrajectory that starts at ``stamp``."""
+    msg = JointTrajectory()
+    msg.header.stamp = stamp
+    msg.joint_names = list(joint_names)
+    for t, q, v, a in zip(traj.times, traj.positions, traj.velocities, traj.accelerations, strict=True):
+        point = JointTrajectoryPoint(positions=q.tolist(), velocities=v.tolist(), accelerations=a.tolist())
+        point.time_from_start = rospy.Duration.from_sec(float(t))
+        msg.points.append(point)
+    return msg
+
+
+def msg_to_trajectory(msg: JointTrajectory, joint_names: Sequence[str]) -> Trajectory | None:
+    """A JointTrajectory in ``joint_names`` order; None for an empty one (the stop command).
+
+    Raises ValueError when joints are missing or the points are malformed.
+    """
+    if not msg.points:
+        return None
+    missing = set(joint_names) - set(msg.joint_names)
+    if missing:
+        raise ValueError(f"trajectory lacks joints {sorted(missing)}")
+    order = [list(msg.joint_names).index(name) for name in joint_names]
+    times = np.array([p.time_from_start.to_sec() for p in msg.points])
+    if times[0] != 0.0 or np.any(np.diff(times) <= 0):
+        raise ValueError("trajectory times must start at 0 and increase (the sim controller splices nothing)")
+
+    def column(field: str) -> np.ndarray:
+        rows = [getattr(p, field) for p in msg.points]
+        if all(len(r) == 0 for r in rows):
+            return np.zeros((len(rows), len(order)))
+        if any(len(r) != len(msg.joint_names) for r in rows):
+            raise ValueError(f"trajectory {field} do not match its {len(msg.joint_names)} joints")
+        return np.array(rows, dtype=float)[:, order]
+
+    positions = column("positions")
+    if not np.all(np.isfinite(positions)):
+        raise ValueError("trajectory positions are not finite")
+    return Trajectory(times, positions, column("velocities"), column("accelerations"))

@@ -1,0 +1,25 @@
+"""bench_planning: ``rosrun handover bench_planning [--profile thesis|fast]``.
+
+Needs no ROS master: it reads the package YAML, runs handover.motion.bench and prints one
+JSON object as its last line (success_rate, plan_ms_median/p95, replan_ms_median/p95).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+import rospy
+
+from handover import config
+from handover.motion import bench
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--profile", choices=["thesis", "fast"], help="speed profile (default: the configured one)")
+    parser.add_argument("--config", help="parameter file (default: the package's config/handover.yaml)")
+    args = parser.parse_args(rospy.myargv(sys.argv)[1:])
+    figures = bench.run(config.load(args.config).motion, args.profile, progress=lambda line: print(line, flush=True))
+    print(json.dumps(figures))

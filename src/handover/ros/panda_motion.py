@@ -1,0 +1,158 @@
+"""panda_motion node: the stand-in for the thesis's MoveIt node (SPEC 2, 8; issue 5).
+
+Converts messages and calls the strategy (handover.motion.strategies): targets from
+``pose_target_typed``, ``event`` and ``state`` in, ``event`` (motion_started, near_target,
+target_reached, end, start, motion_failed), JointTrajectory commands on ``motion.command_topic``
+and the finger width on ``motion.gripper.topic`` out. A timer at ``motion.tick_rate`` runs the
+distance checks and the joint-state watchdog. On every colour frame it also publishes
+``joint_poses``: the origins of the SPEC 6 links in the camera frame, for the joint state
+interpolated at the frame's stamp, stamped with that frame's stamp (for the occlusion node).
+"""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+import rospy
+import tf2_ros
+from geometry_msgs.msg import Pose, PoseArray
+from sensor_msgs.msg import Image, JointState
+from std_msgs.msg import Float64, String
+from trajectory_msgs.msg import JointTrajectory
+
+from handover.fsm import State, parse_event
+from handover.motion.robot import ARM_JOINTS
+from handover.motion.strategies import Actions, make_policy
+from handover.motion.timing import JointHistory
+from handover.msg import PoseStampedTyped
+from handover.ros.convert import pose_to_matrix, trajectory_to_msg, transform_to_matrix
+from handover.ros.params import load_config
+
+
+class PandaMotionNode:
+    def __init__(self):
+        self.cfg = load_config()
+        m = self.cfg.motion
+        self.warn_period = m.failure_period
+        self.tf_timeout = rospy.Duration(m.tf_timeout)
+        self.base, self.camera = self.cfg.frames.base, self.cfg.frames.camera
+        self.lock = threading.Lock()
+        self.policy = make_policy(self.cfg)
+        rospy.loginfo("panda_motion: strategy %s, profile %s", m.strategy, m.profile)
+        self.history = JointHistory(horizon=m.joint_history)
+        self.tf = tf2_ros.Buffer()
+        self.listener = tf2_ros.TransformListener(self.tf)
+        self.event_pub = rospy.Publisher("event", String, queue_size=20)
+        self.command_pub = rospy.Publisher(m.command_topic, JointTrajectory, queue_size=5)
+        self.gripper_pub = rospy.Publisher(m.gripper.topic, Float64, queue_size=5, latch=True)
+        self.poses_pub = rospy.Publisher("joint_poses", PoseArray, queue_size=10)
+        rospy.Subscriber("joint_states", JointState, self.on_joint_states, queue_size=20)
+        rospy.Subscriber("state", String, self.on_state, queue_size=20)
+        rospy.Subscriber("event", String, self.on_event, queue_size=50)
+        rospy.Subscriber("pose_target_typed", PoseStampedTyped, self.on_target, queue_size=5)
+        rospy.Subscriber("camera/color/image_raw", Image, self.on_frame, queue_size=2, buff_size=2**24)
+        self.timer = rospy.Timer(rospy.Duration(1.0 / m.tick_rate), self.on_tick)
+
+    # -- inputs ----------------------------------------------------------------------------
+    def on_joint_states(self, msg: JointState) -> None:
+        index = {name: i for i, name in enumerate(msg.name)}
+        if not all(name in index for name in ARM_JOINTS):
+            return  # e.g. a gripper-only message
+        try:
+            q = np.array([msg.position[index[n]] for n in ARM_JOINTS], dtype=float)
+            v = np.array([msg.velocity[index[n]] for n in ARM_JOINTS] if msg.velocity else np.zeros(7), dtype=float)
+        except IndexError:
+            rospy.logwarn_throttle(self.warn_period, "panda_motion: joint state with fewer values than names ignored")
+            return
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+            rospy.logwarn_throttle(self.warn_period, "panda_motion: non-finite joint state ignored")
+            return
+        with self.lock:
+            self.policy.on_joint_state(q, v, rospy.get_time())
+            self.history.add(msg.header.stamp.to_sec() or rospy.get_time(), q)
+
+    def on_state(self, msg: String) -> None:
+        try:
+            state = State(msg.data.strip())
+        except ValueError:
+            rospy.logwarn_throttle(self.warn_period, "panda_motion: unknown state %r ignored", msg.data)
+            return
+        with self.lock:
+            self.policy.on_state(state)
+
+    def on_event(self, msg: String) -> None:
+        event = parse_event(msg.data)
+        if event is None:
+            return
+        with self.lock:
+            now = rospy.get_time()
+            self.apply(self.policy.on_event(event, now), now)
+
+    def on_target(self, msg: PoseStampedTyped) -> None:
+        stamped = msg.posestamped
+        target = pose_to_matrix(stamped.pose)
+        frame = stamped.header.frame_id.lstrip("/")
+        if frame and frame != self.base:
+            try:
+                tf = self.tf.lookup_transform(self.base, frame, stamped.header.stamp, self.tf_timeout)
+            except tf2_ros.TransformException as err:
+                rospy.logwarn_throttle(self.warn_period, "panda_motion: target in %s not usable: %s", frame, err)
+                return
+            target = transform_to_matrix(tf.transform) @ target
+        if not np.all(np.isfinite(target)):
+            rospy.logwarn_throttle(self.warn_period, "panda_motion: non-finite target ignored")
+            return
+        with self.lock:
+            now = rospy.get_time()
+            self.apply(self.policy.on_target(target, now), now)
+
+    def on_tick(self, event: rospy.timer.TimerEvent) -> None:
+        with self.lock:
+            now = rospy.get_time()
+            self.apply(self.policy.on_tick(now), now)
+
+    def on_frame(self, msg: Image) -> None:
+        stamp = msg.header.stamp
+        with self.lock:
+            q = self.history.at(stamp.to_sec(), self.cfg.motion.joint_state_timeout)
+            origins = None if q is None else self.policy.robot.joint_pose_origins(q)
+        if origins is None:
+            rospy.logwarn_throttle(self.warn_period, "panda_motion: no joint state at the frame's stamp")
+            return
+        try:
+            tf = self.tf.lookup_transform(self.camera, self.base, rospy.Time(0), self.tf_timeout)
+        except tf2_ros.TransformException as err:
+            rospy.logwarn_throttle(self.warn_period, "panda_motion: no %s transform: %s", self.camera, err)
+            return
+        camera_from_base = transform_to_matrix(tf.transform)
+        out = PoseArray()
+        out.header.stamp, out.header.frame_id = stamp, self.camera
+        for p in origins @ camera_from_base[:3, :3].T + camera_from_base[:3, 3]:
+            pose = Pose()
+            pose.position.x, pose.position.y, pose.position.z = (float(c) for c in p)
+            pose.orientation.w = 1.0
+            out.poses.append(pose)
+        self.poses_pub.publish(out)
+
+    # -- outputs ---------------------------------------------------------------------------
+    def apply(self, actions: Actions, now: float) -> None:
+        stamp = rospy.Time.from_sec(now)
+        for text in actions.warnings:
+            rospy.logwarn_throttle_identical(self.warn_period, "panda_motion: " + text)
+        if actions.stop:
+            stop = JointTrajectory(joint_names=list(ARM_JOINTS))
+            stop.header.stamp = stamp
+            self.command_pub.publish(stop)
+        if actions.trajectory is not None:
+            self.command_pub.publish(trajectory_to_msg(actions.trajectory, ARM_JOINTS, stamp))
+        if actions.gripper is not None:
+            self.gripper_pub.publish(Float64(actions.gripper))
+        for event in actions.events:
+            self.event_pub.publish(String(str(event)))
+
+
+def main() -> None:
+    rospy.init_node("panda_motion")
+    PandaMotionNode()
+    rospy.spin()

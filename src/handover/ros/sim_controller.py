@@ -1,0 +1,61 @@
+"""sim_controller node: the simulated joint_trajectory_controller (SPEC 8).
+
+Subscribes the JointTrajectory command topic (``motion.command_topic``) and the gripper's
+width command, publishes ``/joint_states`` (arm and both fingers) from a rospy.Timer at
+``motion.sim.rate``. Time is rospy time, so it follows /clock when a bag plays with --clock.
+"""
+
+from __future__ import annotations
+
+import rospy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
+from trajectory_msgs.msg import JointTrajectory
+
+from handover.motion.controller import SimulatedController
+from handover.motion.robot import ARM_JOINTS, FINGER_JOINTS
+from handover.ros.convert import msg_to_trajectory
+from handover.ros.params import load_config
+
+
+class SimControllerNode:
+    def __init__(self):
+        cfg = load_config().motion
+        self.controller = SimulatedController(cfg)
+        self.warn_period = cfg.failure_period
+        self.pub = rospy.Publisher("/joint_states", JointState, queue_size=10)
+        rospy.Subscriber(cfg.command_topic, JointTrajectory, self.on_command, queue_size=5)
+        rospy.Subscriber(cfg.gripper.topic, Float64, self.on_gripper, queue_size=5)
+        self.timer = rospy.Timer(rospy.Duration(1.0 / cfg.sim.rate), self.on_timer)
+
+    def on_command(self, msg: JointTrajectory) -> None:
+        now = rospy.get_time()
+        try:
+            traj = msg_to_trajectory(msg, ARM_JOINTS)
+        except ValueError as err:
+            rospy.logwarn_throttle(self.warn_period, "sim_controller: bad trajectory, stopping: %s", err)
+            traj = None
+        start = msg.header.stamp.to_sec() or now
+        refused = self.controller.command(traj, start, now)
+        if refused:
+            rospy.logwarn_throttle(self.warn_period, "sim_controller: %s; stopping", refused)
+
+    def on_gripper(self, msg: Float64) -> None:
+        self.controller.grip(msg.data, rospy.get_time())
+
+    def on_timer(self, event: rospy.timer.TimerEvent) -> None:
+        now = rospy.get_time()
+        q, v = self.controller.state(now)
+        finger = self.controller.finger(now)
+        msg = JointState()
+        msg.header.stamp = rospy.Time.from_sec(now)
+        msg.name = list(ARM_JOINTS + FINGER_JOINTS)
+        msg.position = [*q.tolist(), finger, finger]
+        msg.velocity = [*v.tolist(), 0.0, 0.0]
+        self.pub.publish(msg)
+
+
+def main() -> None:
+    rospy.init_node("sim_controller")
+    SimControllerNode()
+    rospy.spin()
