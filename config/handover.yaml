@@ -10,6 +10,7 @@ fsm:
 timer:
   retreat_delay: 1.0      # [s] Algorithm 7: still IDLE/NO_OBJECT this long after TRACKING was left -> moving_away_to_home
   period: 0.05            # [s] how often the retreat timer is checked (a real timer, SPEC 10)
+  warn_period: 5.0        # [s] throttle of the timer node's warnings about malformed /state
 
 occlusion:
   radii: [0.0562, 0.0562, 0.0472, 0.0472, 0.0472, 0.0472, 0.0413, 0.0413, 0.0413, 0.08, 0.08]  # [m] link radius at the origins of panda_link0..8, panda_hand, panda_leftfinger
@@ -22,6 +23,7 @@ occlusion:
   history: 60             # [messages] joint-pose messages kept for matching
   poll_period: 0.01       # [s] how often waiting frames are checked against max_wait
   warn_period: 5.0        # [s] throttle of the repeated warnings
+  queue: 30               # [messages] image subscriber and publisher queues (1 s at 30 fps: nothing dropped in bursts)
 
 frames:
   base: panda_link0                   # [frame] robot base; world = panda_link0 (SPEC 7)
@@ -207,4 +209,5 @@ scene:
   hand_length: 0.19         # [m] wrist to middle fingertip (sets the scale of the palm photo)
   object_offset: 0.02       # [m] object centre from the knuckle midpoint toward the wrist
   compression: lz4          # [none|bz2|lz4] rosbag chunk compression
+  start_time: 1700000000.0  # [s] ROS time stamp of the first frame of every bag (reproducible bags)
   catalogue_profiles: [fluid, rest15, rest10]  # [profiles] made by make_scene_bag --all (x 3 trajectories x 3 objects)

@@ -37,6 +37,7 @@ class TimerConfig:
 
     retreat_delay: float
     period: float
+    warn_period: float
 
 
 @dataclasses.dataclass(frozen=True)
@@ -53,6 +54,7 @@ class OcclusionConfig:
     history: int
     poll_period: float
     warn_period: float
+    queue: int
 
 
 @dataclasses.dataclass(frozen=True)
@@ -385,6 +387,7 @@ class SceneConfig:
     hand_length: float
     object_offset: float
     compression: str
+    start_time: float
     catalogue_profiles: tuple[str, ...]
 
 

@@ -132,7 +132,18 @@ class DepthSegmenter:
         fingers = finger_mask(
             inp.valid.shape, inp.keypoints_roi, self.cfg.finger_keypoints, self.cfg.finger_radius * inp.px_per_m
         )
-        return above & ~fingers
+        return above & ~fingers & ~beyond_wrist(inp.valid.shape, inp.keypoints_roi)
+
+
+def beyond_wrist(shape: tuple[int, int], keypoints_roi: np.ndarray) -> np.ndarray:
+    """The half of the image behind the wrist (away from the fingers): the forearm and sleeve,
+    which rise above the palm plane too but are never the object."""
+    wrist, middle = keypoints_roi[0], keypoints_roi[9]
+    axis = middle - wrist
+    if np.linalg.norm(axis) < 1e-6:
+        return np.zeros(shape, dtype=bool)
+    v, u = np.mgrid[0 : shape[0], 0 : shape[1]]
+    return (u - wrist[0]) * axis[0] + (v - wrist[1]) * axis[1] < 0
 
 
 def combine_masks(
