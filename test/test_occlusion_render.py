@@ -2,15 +2,13 @@
 
 from __future__ import annotations
 
-import sysconfig
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 from handover.camera import Intrinsics
 from handover.config import load
 from handover.geometry import OPTICAL_IN_LINK, pose7_to_matrix
+from handover.motion.robot import JOINT_POSE_FRAMES, PandaRobot
 from handover.occlusion import ArmModel, hidden_pixels, project_arm, silhouette_mask
 
 INTR = Intrinsics(640, 480, 600.0, 600.0, 320.0, 240.0)
@@ -121,11 +119,6 @@ def test_hidden_pixels_scores_the_overlap_with_a_mask():
 
 # --- the real arm: the Panda seen from the lab's camera (SPEC 6, 7) ---
 
-PANDA_URDF = (
-    Path(sysconfig.get_paths()["purelib"])
-    / "cmeel.prefix/share/example-robot-data/robots/panda_description/urdf/panda.urdf"
-)
-LINKS = [f"panda_link{i}" for i in range(9)] + ["panda_hand", "panda_leftfinger"]
 HOME = (0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785)
 OVER_THE_DESK = (0.25, 0.8, 0.0, -1.2, 0.0, 2.0, 0.785)  # gripper at about (0.73, 0.19, 0.24)
 LAB_CAMERA = Intrinsics(640, 480, 615.0, 615.0, 320.0, 240.0)
@@ -133,20 +126,9 @@ LAB_CAMERA = Intrinsics(640, 480, 615.0, 615.0, 320.0, 240.0)
 
 @pytest.fixture(scope="module")
 def link_origins():
-    """Link origins in panda_link0 for a 7-joint configuration (Pinocchio FK)."""
-    import pinocchio as pin
-
-    model = pin.buildModelFromUrdf(str(PANDA_URDF))
-    data = model.createData()
-
-    def origins(joints):
-        q = pin.neutral(model)
-        q[:7] = joints
-        pin.forwardKinematics(model, data, q)
-        pin.updateFramePlacements(model, data)
-        return np.array([data.oMf[model.getFrameId(n)].translation for n in LINKS])
-
-    return origins
+    """The /joint_poses origins (panda_link0) the motion node publishes for a configuration."""
+    robot = PandaRobot(load().motion)
+    return lambda joints: robot.joint_pose_origins(np.asarray(joints, dtype=float))
 
 
 def in_camera(points_base: np.ndarray) -> np.ndarray:
@@ -162,7 +144,7 @@ def in_camera(points_base: np.ndarray) -> np.ndarray:
 def test_skip_pairs_are_exactly_the_zero_length_pairs_of_the_panda(link_origins):
     cfg = load().occlusion
     lengths = np.linalg.norm(np.diff(link_origins(HOME), axis=0), axis=1)
-    assert len(cfg.radii) == len(LINKS)
+    assert len(cfg.radii) == len(JOINT_POSE_FRAMES)
     assert tuple(np.nonzero(lengths < 1e-9)[0]) == tuple(cfg.skip_pairs)
 
 
@@ -171,7 +153,7 @@ def test_arm_reaching_over_the_desk_hides_part_of_the_lab_camera_image(link_orig
     cam = in_camera(link_origins(OVER_THE_DESK))
     out, sil = project_arm(GREY, LAB_CAMERA, cam, ArmModel.from_config(cfg), tuple(cfg.colour))
     assert sil.behind == ()
-    assert len(sil.quads) == len(LINKS) - 1 - len(cfg.skip_pairs)
+    assert len(sil.quads) == len(JOINT_POSE_FRAMES) - 1 - len(cfg.skip_pairs)
     covered = silhouette_mask(LAB_CAMERA, sil)
     assert np.all(out[covered] == 0) and np.all(out[~covered] == 200)
     assert 0.01 < covered.mean() < 0.5, "the arm enters the image, it does not fill it"
