@@ -1,0 +1,216 @@
+"""Whole handovers played without ROS: strategy + simulated controller + the FSM table."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from handover import config
+from handover.fsm import Event, State, StateMachine
+from handover.motion.bench import top_down_grasp
+from handover.motion.controller import SimulatedController
+from handover.motion.planner import MotionPlanner
+from handover.motion.strategies import MOTION_FAILED, make_policy
+
+BASE = config.load()
+DT = 0.01
+
+
+@pytest.fixture(scope="module")
+def planner() -> MotionPlanner:
+    return MotionPlanner(BASE.motion)
+
+
+class Loop:
+    """The nodes' wiring in one process: events go to the FSM, its state back to the policy."""
+
+    def __init__(self, planner: MotionPlanner, strategy: str = "reactive", keep_reaching: bool = False):
+        cfg = dataclasses.replace(
+            BASE,
+            motion=dataclasses.replace(BASE.motion, strategy=strategy),
+            fsm=dataclasses.replace(BASE.fsm, keep_reaching=keep_reaching),
+        )
+        self.policy = make_policy(cfg, planner)
+        self.fsm = StateMachine.from_config(cfg.fsm.reaching, keep_reaching)
+        self.sim = SimulatedController(cfg.motion)
+        self.now, self.events, self.commands, self.gripper = 0.0, [], [], []
+        self.joint_states = True
+        self.tcp_track: list[np.ndarray] = []
+        self.q_track: list[np.ndarray] = []
+        for event in (Event.START, Event.HAND_SEEN, Event.OBJECT_SEEN):
+            self.publish(event)
+        self.run(DT)  # the first joint state
+
+    def publish(self, event) -> None:
+        self.events.append(str(event))
+        if isinstance(event, Event) and self.fsm.handle(event):
+            self.policy.on_state(self.fsm.state)
+        if isinstance(event, Event):
+            self.apply(self.policy.on_event(event, self.now))
+
+    def apply(self, actions) -> None:
+        if actions.stop:
+            self.sim.command(None, self.now, self.now)
+            self.commands.append(None)
+        if actions.trajectory is not None:
+            assert self.sim.command(actions.trajectory, self.now, self.now) is None, "controller refused a command"
+            self.commands.append(actions.trajectory)
+        if actions.gripper is not None:
+            self.sim.grip(actions.gripper, self.now)
+            self.gripper.append(actions.gripper)
+        for event in actions.events:
+            self.publish(event)
+
+    def target(self, pose: np.ndarray) -> None:
+        self.apply(self.policy.on_target(pose, self.now))
+
+    def run(self, seconds: float, until: str | None = None) -> None:
+        for _ in range(round(seconds / DT)):
+            self.now += DT
+            q, v = self.sim.state(self.now)
+            self.q_track.append(q)
+            self.tcp_track.append(self.policy.robot.tcp(q)[:3, 3].copy())
+            if self.joint_states:
+                self.policy.on_joint_state(q, v, self.now)
+            self.apply(self.policy.on_tick(self.now))
+            if until is not None and until in self.events:
+                return
+
+
+A = top_down_grasp(np.array([0.5, 0.15, 0.2]), 0.0)
+B = top_down_grasp(np.array([0.45, -0.15, 0.25]), 0.3)
+
+
+def test_reactive_handover_reaches_grasps_and_returns_home(planner):
+    loop = Loop(planner)
+    loop.target(A)
+    assert loop.events[-1] == Event.MOTION_STARTED and loop.fsm.state is State.MOVING
+    loop.run(8.0, until=Event.END)
+    order = [e for e in loop.events if e in (Event.NEAR_TARGET, Event.TARGET_REACHED, Event.END, Event.START)]
+    assert order[-4:] == [Event.NEAR_TARGET, Event.TARGET_REACHED, Event.END, Event.START]
+    i = loop.events.index(Event.TARGET_REACHED)
+    assert min(np.linalg.norm(p - A[:3, 3]) for p in loop.tcp_track) < BASE.motion.target_reached
+    assert loop.gripper[-1] == BASE.motion.gripper.closed_width  # the hand closed
+    assert i < len(loop.events) and loop.fsm.state is State.IDLE
+    np.testing.assert_allclose(loop.sim.state(loop.now)[0], planner.robot.home, atol=BASE.motion.home_tolerance)
+
+
+def test_target_reached_is_a_distance_not_per_axis(planner):
+    """The original fired when every signed per-axis difference was below the tolerance."""
+    loop = Loop(planner)
+    loop.target(A)
+    loop.run(8.0, until=Event.TARGET_REACHED)
+    i = len(loop.tcp_track) - 1
+    assert np.linalg.norm(loop.tcp_track[i] - A[:3, 3]) < BASE.motion.target_reached
+    assert all(np.linalg.norm(p - A[:3, 3]) >= BASE.motion.target_reached for p in loop.tcp_track[:i])
+
+
+def redirect(loop: Loop) -> int:
+    """Start to A, and halfway there the hand moves to B (hand_moved, new target)."""
+    loop.target(A)
+    loop.run(0.6)
+    assert loop.fsm.state is State.MOVING
+    loop.publish(Event.HAND_MOVED)
+    loop.target(B)
+    return len(loop.q_track)
+
+
+def test_reactive_replans_from_where_the_arm_is(planner):
+    loop = Loop(planner)
+    k = redirect(loop)
+    assert loop.events.count(Event.MOTION_STARTED) == 2
+    loop.run(8.0, until=Event.TARGET_REACHED)
+    assert np.linalg.norm(loop.tcp_track[-1] - B[:3, 3]) < BASE.motion.target_reached
+    away = [np.max(np.abs(q - planner.robot.home)) for q in loop.q_track[k:]]
+    assert min(away) > 0.1, "the reactive arm went back home before the new target"
+
+
+def test_baseline_goes_home_before_the_new_target(planner):
+    loop = Loop(planner, strategy="baseline")
+    k = redirect(loop)
+    loop.run(12.0, until=Event.TARGET_REACHED)
+    assert Event.TARGET_REACHED in loop.events
+    assert np.linalg.norm(loop.tcp_track[-1] - B[:3, 3]) < BASE.motion.target_reached
+    away = [np.max(np.abs(q - planner.robot.home)) for q in loop.q_track[k:]]
+    assert min(away) <= BASE.motion.home_tolerance, "the baseline did not return home first"
+
+
+def test_baseline_sends_hand_moved_beyond_its_threshold(planner):
+    loop = Loop(planner, strategy="baseline")
+    loop.target(A)
+    loop.run(0.3)
+    near = A.copy()
+    near[0, 3] += 0.5 * BASE.motion.baseline_thr
+    loop.target(near)
+    assert Event.HAND_MOVED not in loop.events
+    far = A.copy()
+    far[0, 3] += 1.5 * BASE.motion.baseline_thr
+    loop.target(far)
+    assert loop.events[-1] == Event.HAND_MOVED and loop.fsm.state is State.TRACKING
+
+
+def test_keep_reaching_does_not_grasp(planner):
+    loop = Loop(planner, keep_reaching=True)
+    loop.target(A)
+    loop.run(8.0, until=Event.TARGET_REACHED)
+    loop.run(2.0)
+    assert loop.fsm.state is State.TRACKING and Event.END not in loop.events
+    assert BASE.motion.gripper.closed_width not in loop.gripper
+    loop.target(A)  # the hand has not moved: no new motion
+    assert loop.events.count(Event.MOTION_STARTED) == 1
+    loop.target(B)
+    loop.run(8.0, until=Event.MOTION_STARTED)
+    assert loop.events.count(Event.MOTION_STARTED) == 2
+
+
+def test_moving_away_heads_home_and_a_target_redirects_it(planner):
+    loop = Loop(planner)
+    loop.target(A)
+    loop.run(0.8)
+    loop.publish(Event.HAND_MOVED)
+    loop.publish(Event.HAND_LOST)  # TRACKING was left, IDLE a second later: the retreat timer fires
+    assert loop.fsm.state is State.IDLE
+    loop.publish(Event.MOVING_AWAY_TO_HOME)
+    assert loop.commands[-1] is not None
+    np.testing.assert_allclose(loop.commands[-1].end, planner.robot.home, atol=1e-9)
+    loop.run(0.3)
+    loop.publish(Event.HAND_SEEN)
+    loop.publish(Event.OBJECT_SEEN)
+    loop.target(B)  # Algorithm 9: redirected on the way home
+    assert loop.events[-1] == Event.MOTION_STARTED
+    np.testing.assert_allclose(planner.robot.tcp(loop.commands[-1].end)[:3, 3], B[:3, 3], atol=1e-3)
+
+
+def test_unreachable_target_reports_and_does_not_move(planner):
+    loop = Loop(planner)
+    loop.target(top_down_grasp(np.array([1.6, 0.0, 0.3]), 0.0))
+    assert loop.events[-1] == MOTION_FAILED and loop.commands == []
+    assert loop.fsm.state is State.TRACKING
+    loop.run(0.5)
+    np.testing.assert_array_equal(loop.sim.state(loop.now)[0], planner.robot.home)
+
+
+def test_stale_joint_states_stop_the_arm_and_block_planning(planner):
+    loop = Loop(planner)
+    loop.target(A)
+    loop.run(0.5)
+    loop.joint_states = False
+    loop.run(BASE.motion.joint_state_timeout + 0.1)
+    assert loop.commands[-1] is None, "no stop was sent when the joint states went stale"
+    loop.run(0.5)
+    _, v = loop.sim.state(loop.now)
+    assert np.all(v == 0.0)
+    sent = len(loop.commands)
+    loop.publish(Event.HAND_MOVED)
+    loop.target(B)
+    assert len(loop.commands) == sent and loop.events[-1] == MOTION_FAILED
+
+
+def test_missing_joint_states_never_plan(planner):
+    loop = Loop(planner)
+    loop.policy = make_policy(BASE, planner)  # a fresh policy that never heard a joint state
+    loop.policy.on_state(State.TRACKING)
+    loop.target(A)
+    assert loop.commands == [] and loop.events[-1] == MOTION_FAILED
