@@ -78,6 +78,7 @@ def palm_plane_from_depth(
     if len(pts) < max(min_inliers, 3):
         return None
     cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts))
+    o3d.utility.random.seed(0)  # the same frame gives the same plane
     _, inliers = cloud.segment_plane(threshold, 3, iterations)
     if len(inliers) < min_inliers:
         return None
