@@ -108,6 +108,28 @@ def transform_to_matrix(tf: Transform) -> np.ndarray:
     return m
 
 
+def matrix_to_transform(m: np.ndarray) -> Transform:
+    """A 4x4 homogeneous matrix as a geometry_msgs/Transform."""
+    tf = Transform()
+    tf.translation.x, tf.translation.y, tf.translation.z = (float(v) for v in m[:3, 3])
+    q = matrix_to_quaternion(m[:3, :3])
+    tf.rotation.x, tf.rotation.y, tf.rotation.z, tf.rotation.w = (float(v) for v in q)
+    return tf
+
+
+def camera_info(intr: Intrinsics, header=None) -> CameraInfo:
+    """Distortion-free intrinsics as a CameraInfo (plumb_bob with zero D, as the RealSense driver
+    reports its rectified colour stream)."""
+    msg = CameraInfo(width=intr.width, height=intr.height, distortion_model="plumb_bob")
+    if header is not None:
+        msg.header = header
+    msg.D = [0.0] * 5
+    msg.K = intr.k.ravel().tolist()
+    msg.R = np.eye(3).ravel().tolist()
+    msg.P = np.hstack((intr.k, np.zeros((3, 1)))).ravel().tolist()
+    return msg
+
+
 def matrix_to_pose(m: np.ndarray) -> Pose:
     """A 4x4 homogeneous matrix as a geometry_msgs/Pose."""
     pose = Pose()

@@ -192,8 +192,8 @@ def ray_cast(obj: SceneObjectConfig, object_in_camera: np.ndarray, rays: np.ndar
             normal = np.where(use_cap[..., None], [np.sign(cap_x), 0.0, 0.0], p * [0.0, 1.0, 1.0] / rad)
         else:
             raise ValueError(f"unknown object shape {obj.shape!r} (box, cylinder, sphere)")
-    t = np.where(np.isfinite(t) & (t > 0), t, np.inf)
-    return t, normal @ r.T
+    hit = np.isfinite(t) & (t > 0)
+    return np.where(hit, t, np.inf), np.where(hit[..., None], normal, 0.0) @ r.T
 
 
 def shade(colour: tuple[float, ...], normals: np.ndarray, light: np.ndarray) -> np.ndarray:
@@ -203,20 +203,52 @@ def shade(colour: tuple[float, ...], normals: np.ndarray, light: np.ndarray) -> 
     return np.asarray(colour, dtype=float) * (0.45 + 0.55 * lambert) + highlight
 
 
-def sensor_depth(depth: np.ndarray, cfg: SceneDepthConfig, rng: np.random.Generator | None) -> np.ndarray:
+class DepthSensor:
     """True depth [m] -> a D415-like 16UC1 image [mm]: Gaussian error with sigma growing with the
     range squared (stereo), zeros out of range, along depth edges and in speckles.
-    ``rng`` None gives the noise-free image (still in range and quantised to mm)."""
-    z = depth.astype(np.float32)
-    valid = (z >= cfg.min_range) & (z <= cfg.max_range)
-    if rng is not None:
-        z = z + rng.standard_normal(z.shape, dtype=np.float32) * (cfg.noise * z * z)
-        edge = np.zeros(z.shape, bool)
-        edge[:, 1:] |= np.abs(np.diff(depth, axis=1)) > cfg.edge_jump
-        edge[1:, :] |= np.abs(np.diff(depth, axis=0)) > cfg.edge_jump
-        if edge.any():
-            band = cv2.dilate(edge.astype(np.uint8), np.ones((2 * cfg.edge_width + 1,) * 2, np.uint8)) > 0
-            valid &= ~(band & (rng.random(z.shape, dtype=np.float32) < cfg.edge_dropout))
-        seeds = (rng.random(z.shape, dtype=np.float32) < cfg.speckle_rate).astype(np.uint8)
-        valid &= cv2.dilate(seeds, np.ones((cfg.speckle_size,) * 2, np.uint8)) == 0
-    return np.where(valid, np.clip(np.rint(z * 1000.0), 0, 65535), 0).astype(np.uint16)
+
+    Drawing 300k normal samples costs more than the rest of a frame, so a few unit-noise fields
+    are drawn once and each frame takes a randomly offset window of one of them.
+    """
+
+    _FIELDS = 4  # unit-noise fields kept
+    _SLACK = 64  # [px] extra rows and columns of each field, the range of the random offsets
+
+    def __init__(self, cfg: SceneDepthConfig, shape: tuple[int, int], seed: int) -> None:
+        self.cfg = cfg
+        h, w = shape
+        bank = np.random.default_rng([seed, 0xD415])
+        self._fields = bank.standard_normal((self._FIELDS, h + self._SLACK, w + self._SLACK), dtype=np.float32)
+
+    def read(
+        self, depth: np.ndarray, rng: np.random.Generator | None, roi: tuple[int, int, int, int] | None = None
+    ) -> np.ndarray:
+        """Depth edges are looked for inside ``roi`` = (u0, v0, u1, v1), where the hand and the
+        object are (the desk has none). ``rng`` None gives the noise-free image (still range-gated
+        and quantised to mm)."""
+        cfg = self.cfg
+        h, w = depth.shape
+        z = depth.astype(np.float32)
+        valid = (z >= cfg.min_range) & (z <= cfg.max_range)
+        if rng is not None:
+            k, dv, du = rng.integers(0, self._FIELDS), rng.integers(0, self._SLACK), rng.integers(0, self._SLACK)
+            z += self._fields[k, dv : dv + h, du : du + w] * (np.float32(cfg.noise) * z * z)
+            if roi is not None:
+                u0, v0, u1, v1 = roi
+                patch = depth[v0:v1, u0:u1]
+                edge = np.zeros(patch.shape, bool)
+                edge[:, 1:] |= np.abs(np.diff(patch, axis=1)) > cfg.edge_jump
+                edge[1:, :] |= np.abs(np.diff(patch, axis=0)) > cfg.edge_jump
+                band = cv2.dilate(edge.astype(np.uint8), np.ones((2 * cfg.edge_width + 1,) * 2, np.uint8)) > 0
+                valid[v0:v1, u0:u1] &= ~(band & (rng.random(patch.shape, dtype=np.float32) < cfg.edge_dropout))
+            count = rng.poisson(cfg.speckle_rate * h * w)
+            vs, us = rng.integers(0, h, count), rng.integers(0, w, count)
+            for dv in range(cfg.speckle_size):
+                for du in range(cfg.speckle_size):
+                    valid[np.minimum(vs + dv, h - 1), np.minimum(us + du, w - 1)] = False
+        z *= np.float32(1000.0)
+        z += np.float32(0.5)
+        np.clip(z, 0, 65535, out=z)
+        mm = z.astype(np.uint16)
+        mm[~valid] = 0
+        return mm

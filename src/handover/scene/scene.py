@@ -13,7 +13,7 @@ from handover.camera import Intrinsics
 from handover.config import Config
 from handover.geometry import OPTICAL_IN_LINK, matrix_to_quaternion, pose7_to_matrix
 from handover.scene.path import HandPath
-from handover.scene.render import Desk, PalmPhoto, object_pose, pixel_rays, ray_cast, sensor_depth, shade
+from handover.scene.render import DepthSensor, Desk, PalmPhoto, object_pose, pixel_rays, ray_cast, shade
 
 OBJECTS = ("marker", "jenga", "ball")
 TRAJECTORIES = ("N", "Z", "C")
@@ -118,6 +118,7 @@ class Scene:
         self._object = getattr(cfg.objects, obj)
         self._desk = Desk(cfg, self.intrinsics, self.camera_in_base, self.seed)
         self._photo = PalmPhoto(cfg.hand_length)
+        self._sensor = DepthSensor(cfg.depth, (cfg.height, cfg.width), self.seed)
         self._light = self._base_in_camera[:3, :3] @ _LIGHT_IN_BASE
 
     def stamp(self, i: int) -> float:
@@ -194,13 +195,16 @@ class Scene:
             d_roi = depth[v0:v1, u0:u1]
             on_hand = alpha[..., 0] > 0.5
             d_roi[on_hand] = palm[on_hand]
-            t, normals = ray_cast(self._object, obj_cam, rays)
-            on_obj = np.isfinite(t)
-            d_roi[on_obj] = t[on_obj]
-            colour = shade(self._object.colour, normals[on_obj], self._light)
-            rgb[v0:v1, u0:u1][on_obj] = np.clip(colour, 0, 255).astype(np.uint8)
+            obj_roi = self._roi(box_px)
+            if obj_roi is not None:
+                a0, b0, a1, b1 = obj_roi
+                t, normals = ray_cast(self._object, obj_cam, pixel_rays(intr, a0, b0, a1, b1).astype(float))
+                on_obj = np.isfinite(t)
+                depth[b0:b1, a0:a1][on_obj] = t[on_obj]
+                colour = shade(self._object.colour, normals[on_obj], self._light)
+                rgb[b0:b1, a0:a1][on_obj] = np.clip(colour, 0, 255).astype(np.uint8)
         rng = np.random.default_rng([self.seed, i]) if noise else None
-        return rgb, sensor_depth(depth, self.config.scene.depth, rng), gt
+        return rgb, self._sensor.read(depth, rng, roi), gt
 
     def _roi(self, corners: np.ndarray) -> tuple[int, int, int, int] | None:
         """Image box holding the photo's quadrilateral and the object's box corners."""
