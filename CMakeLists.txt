@@ -14,8 +14,19 @@ catkin_package(CATKIN_DEPENDS geometry_msgs message_runtime std_msgs)
 # interpreter the workspace was configured with (the venv's, see scripts/setup.sh).
 catkin_install_python(
   PROGRAMS
+    nodes/bench_perception
+    nodes/bench_planning
+    nodes/bounding_box_compute
     nodes/demo
     nodes/fsm
+    nodes/make_scene_bag
+    nodes/mediapipe
+    nodes/object_extractor
+    nodes/occlusion
+    nodes/panda_motion
+    nodes/pose_planner
+    nodes/sim_controller
+    nodes/timer
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION}
 )
 
