@@ -43,6 +43,9 @@ class Event(enum.StrEnum):
     TARGET_REACHED = "target_reached"
     MOVING_AWAY_TO_HOME = "moving_away_to_home"
     END = "end"
+    # Told to the graph, changes no state: the target could not be planned to (unreachable,
+    # colliding, planner failure), so the arm did not move.
+    MOTION_FAILED = "motion_failed"
 
 
 S, E = State, Event

@@ -34,10 +34,6 @@ from handover.fsm import Event, State
 from handover.motion.planner import MotionPlanner, PlanningError
 from handover.motion.timing import Trajectory
 
-# Not an FSM event (no transition uses it): tells the other nodes and the experiment logs that
-# a target could not be planned to and the arm did not move.
-MOTION_FAILED = "motion_failed"
-
 
 class Mode(enum.Enum):
     """What the arm is doing, as far as the strategy is concerned."""
@@ -56,7 +52,7 @@ class Actions:
 
     trajectory: Trajectory | None = None  # replaces the running one; starts at the call's `now`
     stop: bool = False  # send an empty trajectory: the controller stops by itself
-    events: list[str] = field(default_factory=list)
+    events: list[Event] = field(default_factory=list)
     gripper: float | None = None  # finger width [m] to command
     warnings: list[str] = field(default_factory=list)
 
@@ -196,7 +192,7 @@ class MotionPolicy:
     def _fail(self, now: float, out: Actions, why: str) -> bool:
         out.warnings.append(why)
         if now - self._last_failure >= self.m.failure_period:
-            out.events.append(MOTION_FAILED)
+            out.events.append(Event.MOTION_FAILED)
             self._last_failure = now
         return False
 
