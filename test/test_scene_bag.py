@@ -45,9 +45,10 @@ def test_bag_has_the_realsense_topics_at_the_rate(bag_path):
 def test_tf_static_and_camera_info_put_the_truth_on_the_hand(bag_path):
     scene = Scene(CFG, "Z", "jenga", "rest10", seed=7, rate=10, duration=3)
     with rosbag.Bag(str(bag_path)) as bag:
-        camera = msb._camera_in_base(bag, CFG)
+        camera = msb.camera_in_base_from_bag(bag, CFG)
         assert np.allclose(camera, scene.camera_in_base, atol=1e-6)
-        frames = {tf.child_frame_id: tf.header.frame_id for _, m, _ in bag.read_messages(msb.TF_STATIC) for tf in m.transforms}
+        tfs = [tf for _, m, _ in bag.read_messages(msb.TF_STATIC) for tf in m.transforms]
+        frames = {tf.child_frame_id: tf.header.frame_id for tf in tfs}
         assert frames[CFG.frames.marker_table] == CFG.frames.base
         assert frames[CFG.frames.camera_link] == CFG.frames.marker_table
         assert frames[CFG.frames.camera] == CFG.frames.camera_link

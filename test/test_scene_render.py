@@ -32,7 +32,9 @@ def test_marks_in_view_in_reach_and_counter_clockwise_from_top_left(scene):
     assert px["A"][0] < px["D"][0] and px["B"][0] < px["C"][0]
 
 
-@pytest.mark.parametrize("profile, first, others", [("rest15", 15.0, 15.0), ("rest10", 15.0, 10.0), ("rest5", 15.0, 5.0)])
+@pytest.mark.parametrize(
+    "profile, first, others", [("rest15", 15.0, 15.0), ("rest10", 15.0, 10.0), ("rest5", 15.0, 5.0)]
+)
 def test_rest_profiles_hold_each_mark_for_its_time(profile, first, others):
     path = HandPath(CFG.scene, "Z", profile)
     times = np.arange(0.0, path.duration, 0.05)

@@ -116,7 +116,7 @@ def make(scene: Scene, path: Path) -> tuple[float, int]:
     return time.perf_counter() - began, path.stat().st_size
 
 
-def _camera_in_base(bag: rosbag.Bag, config: Config) -> np.ndarray:
+def camera_in_base_from_bag(bag: rosbag.Bag, config: Config) -> np.ndarray:
     """Chain the bag's /tf_static from the base to the colour optical frame."""
     edges = {}
     for _, msg, _ in bag.read_messages(topics=[TF_STATIC]):
@@ -140,7 +140,7 @@ def check_bag(path: Path, config: Config) -> dict:
     detector = MediaPipeHandDetector(config.perception.hands)
     try:
         with rosbag.Bag(str(path)) as bag:
-            camera = _camera_in_base(bag, config)
+            camera = camera_in_base_from_bag(bag, config)
             pending: dict[rospy.Time, dict] = {}
             for topic, msg, t in bag.read_messages(topics=[COLOUR, DEPTH, DEPTH_INFO, GROUND_TRUTH]):
                 slot = pending.setdefault(t, {})
