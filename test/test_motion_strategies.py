@@ -186,7 +186,7 @@ def test_moving_away_heads_home_and_a_target_redirects_it(planner):
 def test_unreachable_target_reports_and_does_not_move(planner):
     loop = Loop(planner)
     loop.target(top_down_grasp(np.array([1.6, 0.0, 0.3]), 0.0))
-    assert loop.events[-1] is Event.MOTION_FAILED and loop.commands == []
+    assert loop.events[-1] == Event.MOTION_FAILED and loop.commands == []
     assert loop.fsm.state is State.TRACKING
     loop.run(0.5)
     np.testing.assert_array_equal(loop.sim.state(loop.now)[0], planner.robot.home)
@@ -205,7 +205,7 @@ def test_stale_joint_states_stop_the_arm_and_block_planning(planner):
     sent = len(loop.commands)
     loop.publish(Event.HAND_MOVED)
     loop.target(B)
-    assert len(loop.commands) == sent and loop.events[-1] is Event.MOTION_FAILED
+    assert len(loop.commands) == sent and loop.events[-1] == Event.MOTION_FAILED
 
 
 def test_missing_joint_states_never_plan(planner):
@@ -213,4 +213,4 @@ def test_missing_joint_states_never_plan(planner):
     loop.policy = make_policy(BASE, planner)  # a fresh policy that never heard a joint state
     loop.policy.on_state(State.TRACKING)
     loop.target(A)
-    assert loop.commands == [] and loop.events[-1] is Event.MOTION_FAILED
+    assert loop.commands == [] and loop.events[-1] == Event.MOTION_FAILED
