@@ -53,15 +53,18 @@ def joint_poses(stamp: float, points: np.ndarray = BAR) -> PoseArray:
     return msg
 
 
-def relay(cfg=CFG):
+def relay(cfg=CFG, camera_info: bool = True):
+    """A relay (with the camera's intrinsics unless told otherwise), its output and its clock."""
     out: list[Image] = []
     clock = Clock()
-    return OcclusionRelay(cfg, out.append, clock), out, clock
+    r = OcclusionRelay(cfg, out.append, clock)
+    if camera_info:
+        r.on_info(info())
+    return r, out, clock
 
 
 def test_every_frame_is_published_once_in_order_with_its_arm():
     r, out, clock = relay()
-    r.on_info(info())
     sent = []
     for k in range(10):
         t = 1.0 + k / 30
@@ -83,7 +86,6 @@ def test_every_frame_is_published_once_in_order_with_its_arm():
 
 def test_bgr8_stays_bgr8_with_the_configured_colour():
     r, out, _ = relay(dataclasses.replace(CFG, colour=(255, 0, 0)))
-    r.on_info(info())
     r.on_poses(joint_poses(1.0))
     r.on_image(frame(1.0, "bgr8"))
     (msg,) = out
@@ -93,7 +95,7 @@ def test_bgr8_stays_bgr8_with_the_configured_colour():
 
 
 def test_without_camera_info_frames_pass_through_unchanged():
-    r, out, _ = relay()
+    r, out, _ = relay(camera_info=False)
     r.on_poses(joint_poses(1.0))
     image = frame(1.0)
     r.on_image(image)
@@ -102,7 +104,6 @@ def test_without_camera_info_frames_pass_through_unchanged():
 
 def test_without_joint_poses_frames_pass_through_unchanged():
     r, out, _ = relay()
-    r.on_info(info())
     images = [frame(1.0), frame(1.1)]
     for image in images:
         r.on_image(image)
@@ -111,7 +112,6 @@ def test_without_joint_poses_frames_pass_through_unchanged():
 
 def test_frame_waits_for_late_joint_poses_then_passes_through_after_max_wait():
     r, out, clock = relay()
-    r.on_info(info())
     r.on_poses(joint_poses(1.0))
     r.on_image(frame(1.0))
     late = frame(1.5)
@@ -135,7 +135,6 @@ def test_frame_waits_for_late_joint_poses_then_passes_through_after_max_wait():
 )
 def test_bad_joint_poses_never_draw_garbage(bad):
     r, out, _ = relay()
-    r.on_info(info())
     r.on_poses(bad)
     r.on_image(frame(1.0))
     (msg,) = out
@@ -144,7 +143,6 @@ def test_bad_joint_poses_never_draw_garbage(bad):
 
 def test_bad_images_pass_through_and_the_relay_keeps_going():
     r, out, _ = relay()
-    r.on_info(info())
     r.on_poses(joint_poses(1.0))
     r.on_poses(joint_poses(2.0))
     mono16 = frame(1.0)
@@ -160,7 +158,7 @@ def test_bad_images_pass_through_and_the_relay_keeps_going():
 
 
 def test_camera_info_without_k_is_ignored():
-    r, out, _ = relay()
+    r, out, _ = relay(camera_info=False)
     empty = CameraInfo()
     empty.width, empty.height = 640, 480
     r.on_info(empty)
