@@ -26,6 +26,7 @@ catkin_install_python(
     nodes/panda_motion
     nodes/pose_planner
     nodes/sim_controller
+    nodes/static_frames
     nodes/timer
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION}
 )

@@ -5,11 +5,54 @@
   <arg name="strategy" default="reactive" doc="reactive (replan from where the arm is) | baseline (home before every replan)"/>
   <arg name="occlusion" default="false" doc="draw the arm into the colour image and perceive on that"/>
   <arg name="mode" default="grasp" doc="grasp | keep_reaching (experiments 2 and 3: follow the hand, never grasp)"/>
+  <arg name="profile" default="fast" doc="velocity profile of config motion.profiles: fast | thesis (MoveIt's 0.1 scaling)"/>
   <arg name="rviz" default="false" doc="start rviz with rviz/handover.rviz"/>
   <arg name="sim" default="true" doc="true: simulated trajectory controller; false: the lab's franka_ros controller"/>
+  <arg name="autostart" default="true" doc="send 'start' once the graph is up"/>
+  <arg name="rate" default="1.0" doc="bag playback rate (the timing figures assume 1.0)"/>
+  <arg name="joint_states" default="/joint_states" doc="where the robot's joint states come from (sim:=false: franka_ros's)"/>
+  <arg name="camera_topics" default="/camera/color/image_raw /camera/aligned_depth_to_color/image_raw /camera/aligned_depth_to_color/camera_info /tf_static"
+       doc="the bag topics the graph reads (the ground truth in a generated bag is for the evaluator only)"/>
 
+  <param name="/use_sim_time" value="$(eval bag != '')"/>
   <rosparam command="load" file="$(find handover)/config/handover.yaml" ns="handover"/>
   <param name="handover/fsm/keep_reaching" value="$(eval mode == 'keep_reaching')"/>
+  <param name="handover/motion/strategy" value="$(arg strategy)"/>
+  <param name="handover/motion/profile" value="$(arg profile)"/>
 
-  <node pkg="handover" type="fsm" name="fsm" output="screen" required="true"/>
+  <!-- The robot: its model, its TF tree and (in simulation) its controller. -->
+  <param name="robot_description" textfile="$(find example-robot-data)/robots/panda_description/urdf/panda.urdf"/>
+  <node pkg="robot_state_publisher" type="robot_state_publisher" name="robot_state_publisher">
+    <remap from="joint_states" to="$(arg joint_states)"/>
+  </node>
+  <node if="$(arg sim)" pkg="handover" type="sim_controller" name="sim_controller" output="screen"/>
+
+  <!-- The camera: a bag, or the live driver plus the lab's static frames (SPEC 7). -->
+  <node if="$(eval bag != '')" pkg="rosbag" type="play" name="player" required="true"
+        args="--clock --wait-for-subscribers -d 1 -r $(arg rate) $(arg bag) --topics $(arg camera_topics)"/>
+  <node unless="$(eval bag != '')" pkg="handover" type="static_frames" name="static_frames"/>
+
+  <!-- Perception (SPEC 4, 5) -->
+  <node if="$(arg occlusion)" pkg="handover" type="occlusion" name="occlusion" output="screen"/>
+  <node pkg="handover" type="mediapipe" name="mediapipe" output="screen">
+    <param name="occlusion" value="$(arg occlusion)"/>
+  </node>
+  <node pkg="handover" type="object_extractor" name="object_extractor" output="screen">
+    <param name="occlusion" value="$(arg occlusion)"/>
+  </node>
+  <node pkg="handover" type="bounding_box_compute" name="bounding_box_compute" output="screen"/>
+  <node pkg="handover" type="pose_planner" name="pose_planner" output="screen"/>
+
+  <!-- Decision and motion -->
+  <node pkg="handover" type="fsm" name="fsm" output="screen" required="true">
+    <param name="autostart" value="$(arg autostart)"/>
+    <rosparam param="wait_for">[mediapipe, pose_planner, panda_motion, timer]</rosparam>
+    <param name="wait_timeout" value="60.0"/>
+  </node>
+  <node pkg="handover" type="timer" name="timer" output="screen"/>
+  <node pkg="handover" type="panda_motion" name="panda_motion" output="screen">
+    <remap from="joint_states" to="$(arg joint_states)"/>
+  </node>
+
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find handover)/rviz/handover.rviz"/>
 </launch>

@@ -69,8 +69,18 @@ XML
 fi
 
 # 5. The catkin workspace (rebuilt when what catkin reads changes)
-mkdir -p "$WS/src"
-ln -sfn ../.. "$WS/src/handover"
+# The package in the source space is a folder of links to the repository's top-level entries,
+# not one link to the repository: a link to an ancestor of build/ would make every
+# followlinks walk (roslaunch's find_resource, rosrun) loop forever.
+pkg="$WS/src/handover"
+[ -L "$pkg" ] && rm "$pkg"
+mkdir -p "$pkg"
+find "$pkg" -maxdepth 1 -type l ! -exec test -e {} \; -delete
+for entry in "$ROOT"/*; do
+  name=$(basename "$entry")
+  case "$name" in build | ws) continue ;; esac
+  [ -L "$pkg/$name" ] || ln -s "$entry" "$pkg/$name"
+done
 build=$(cd "$ROOT" && { ls nodes test/graph 2>/dev/null; cat CMakeLists.txt package.xml setup.py msg/*.msg; } | sha256sum | cut -c1-16)
 if [ ! -f "$WS/devel/setup.bash" ] || ! stamp_ok catkin "$build"; then
   say "building the catkin workspace"

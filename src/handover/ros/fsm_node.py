@@ -1,12 +1,28 @@
-"""The ``fsm`` node: ``/event`` in, ``/state`` out (latched, only when it changes)."""
+"""The ``fsm`` node: ``/event`` in, ``/state`` out (latched, only when it changes).
+
+With ``~autostart`` it sends itself ``start`` once every node named in ``~wait_for`` listens
+to ``/state``, so a launched graph begins in IDLE without anyone typing the first event, and
+no node misses it. The wait uses wall time: under ``/use_sim_time`` the clock only runs once
+the bag plays.
+"""
 
 from __future__ import annotations
 
+import threading
+import time
+
+import rosgraph
 import rospy
 from std_msgs.msg import String
 
-from handover.fsm import StateMachine, parse_event
+from handover.fsm import Event, StateMachine, parse_event
 from handover.ros.params import load_config
+
+
+def _listeners(topic: str) -> set[str]:
+    """The nodes subscribed to ``topic``, from the master."""
+    _, subscribers, _ = rosgraph.Master(rospy.get_name()).getSystemState()
+    return next((set(nodes) for name, nodes in subscribers if name == topic), set())
 
 
 def main() -> None:
@@ -15,21 +31,43 @@ def main() -> None:
     machine = StateMachine.from_config(reaching=cfg.reaching, keep_reaching=cfg.keep_reaching)
     state_pub = rospy.Publisher("state", String, queue_size=10, latch=True)
     state_pub.publish(machine.state.value)
+    lock = threading.Lock()
+
+    def handle(event: Event) -> None:
+        with lock:
+            before = machine.state
+            if machine.handle(event):
+                rospy.loginfo(f"fsm: {before.value} -{event.value}-> {machine.state.value}")
+                state_pub.publish(machine.state.value)
+            else:
+                rospy.logdebug(f"fsm: {event.value} ignored in {before.value}")
 
     def on_event(msg: String) -> None:
         event = parse_event(msg.data)
         if event is None:
             rospy.logwarn_throttle(5.0, f"fsm: unknown event {msg.data!r} ignored")
-            return
-        before = machine.state
-        if machine.handle(event):
-            rospy.loginfo(f"fsm: {before.value} -{event.value}-> {machine.state.value}")
-            state_pub.publish(machine.state.value)
         else:
-            rospy.logdebug(f"fsm: {event.value} ignored in {before.value}")
+            handle(event)
+
+    def autostart(wait_for: set[str], timeout: float) -> None:
+        state_topic = rospy.resolve_name("state")
+        deadline = time.monotonic() + timeout
+        while not rospy.is_shutdown() and time.monotonic() < deadline:
+            missing = wait_for - _listeners(state_topic)
+            if not missing:
+                break
+            time.sleep(0.2)
+        else:
+            if not rospy.is_shutdown():
+                rospy.logwarn(f"fsm: starting although {sorted(missing)} do not listen to {state_topic} yet")
+        handle(Event.START)
 
     rospy.Subscriber("event", String, on_event, queue_size=100)
     rospy.loginfo(
         f"fsm: started in {machine.state.value} (reaching={cfg.reaching}, keep_reaching={cfg.keep_reaching})"
     )
+    if rospy.get_param("~autostart", False):
+        wait_for = {rospy.resolve_name(n) for n in rospy.get_param("~wait_for", [])}
+        timeout = float(rospy.get_param("~wait_timeout", 60.0))
+        threading.Thread(target=autostart, args=(wait_for, timeout), daemon=True).start()
     rospy.spin()
