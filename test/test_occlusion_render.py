@@ -99,6 +99,15 @@ def test_bad_input_is_refused(image, points, why):
         project_arm(image, INTR, points, arm([0.02, 0.02]), BLACK)
 
 
+def test_absurd_points_are_skipped_not_wrapped_around():
+    # 1e9 m off-axis would overflow OpenCV's fixed-point coordinates and draw anywhere.
+    points = np.array([[1e9, 0.0, 1.0], [0.1, 0.0, 1.0], [0.1, 0.1, 1.0]])
+    out, sil = project_arm(GREY, INTR, points, arm([0.02] * 3), BLACK)
+    assert sil.behind == (0,)
+    assert np.all(out[240, 200] == 200)
+    assert np.all(out[300, 380] == 0)
+
+
 def test_nan_points_are_skipped_not_drawn():
     points = np.array([[np.nan, 0.0, 1.0], [0.1, 0.0, 1.0]])
     out, sil = project_arm(GREY, INTR, points, arm([0.02, 0.02]), BLACK)

@@ -36,6 +36,8 @@ from handover.config import OcclusionConfig
 _SHIFT = 4
 _SCALE = 1 << _SHIFT
 _Z = np.array([0.0, 0.0, 1.0])
+# Farther off-image than this a corner overflows the rasterisers' fixed point (int32 at 1/16 px).
+_MAX_PX = float(1 << 26)
 
 
 @dataclass(frozen=True)
@@ -44,7 +46,7 @@ class Silhouette:
 
     quads: np.ndarray  # (K, 4, 2) float pixel corners, convex order
     discs: np.ndarray  # (M, 3) centre u, v and radius, pixels
-    behind: tuple[int, ...]  # pair indices skipped: a corner behind the camera or not finite
+    behind: tuple[int, ...]  # pair indices skipped: a corner behind the camera, not finite or absurdly far
 
 
 @dataclass(frozen=True)
@@ -88,8 +90,11 @@ class ArmModel:
             ortho = np.where(norm > 1e-12, ortho / norm, np.array([1.0, 0.0, 0.0]))
         corners = np.stack((p1 + r1 * ortho, p2 + r2 * ortho, p2 - r2 * ortho, p1 - r1 * ortho), axis=1)
         ok = np.all(np.isfinite(corners), axis=(1, 2)) & np.all(corners[..., 2] >= self.near_clip, axis=1)
+        with np.errstate(invalid="ignore"):
+            uv = intr.project(np.where(ok[:, None, None], corners, _Z)).reshape(-1, 4, 2)
+            ok &= np.all(np.abs(uv) < _MAX_PX, axis=(1, 2))
         behind = tuple(i for i, good in zip(pairs, ok, strict=True) if not good)
-        quads = intr.project(corners[ok]).reshape(-1, 4, 2)
+        quads = uv[ok]
         discs = np.zeros((0, 3))
         if self.joint_circles:
             drawn = [i for i, good in zip(pairs, ok, strict=True) if good]
