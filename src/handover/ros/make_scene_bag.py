@@ -23,23 +23,21 @@ from pathlib import Path
 import numpy as np
 import rosbag
 import rospy
-from geometry_msgs.msg import TransformStamped
 from std_msgs.msg import Header, String
 from tf2_msgs.msg import TFMessage
 
 from handover import config as config_mod
 from handover.config import Config
-from handover.geometry import OPTICAL_IN_LINK, pose7_to_matrix
 from handover.ros.convert import (
     camera_info,
     depth_to_image,
     image_to_depth_m,
     image_to_rgb,
     intrinsics,
-    matrix_to_transform,
     rgb_to_image,
     transform_to_matrix,
 )
+from handover.ros.frames import driver_transforms, lab_transforms
 from handover.scene import OBJECTS, TRAJECTORIES, Scene
 from handover.scene.check import RecordingCheck
 
@@ -49,29 +47,11 @@ DEPTH = "/camera/aligned_depth_to_color/image_raw"
 DEPTH_INFO = "/camera/aligned_depth_to_color/camera_info"
 TF_STATIC = "/tf_static"
 GROUND_TRUTH = "/ground_truth"
-ALIGNED_DEPTH_FRAME = "camera_aligned_depth_to_color_frame"
-
-
-def _transform(parent: str, child: str, m: np.ndarray, stamp: rospy.Time) -> TransformStamped:
-    tf = TransformStamped(transform=matrix_to_transform(m))
-    tf.header.stamp = stamp
-    tf.header.frame_id = parent
-    tf.child_frame_id = child
-    return tf
 
 
 def static_transforms(config: Config, stamp: rospy.Time) -> TFMessage:
-    """SPEC 7: panda_link0 -> marker_table -> camera_link -> optical frames, as the lab launch and
-    the RealSense driver publish them."""
-    f = config.frames
-    return TFMessage(
-        transforms=[
-            _transform(f.base, f.marker_table, pose7_to_matrix(f.marker_table_in_base), stamp),
-            _transform(f.marker_table, f.camera_link, pose7_to_matrix(f.camera_link_in_marker_table), stamp),
-            _transform(f.camera_link, f.camera, OPTICAL_IN_LINK, stamp),
-            _transform(f.camera_link, ALIGNED_DEPTH_FRAME, OPTICAL_IN_LINK, stamp),
-        ]
-    )
+    """SPEC 7: the lab's frames and the RealSense driver's, as a recording of both carries them."""
+    return TFMessage(transforms=lab_transforms(config, stamp) + driver_transforms(config, stamp))
 
 
 def write_bag(scene: Scene, path: Path) -> None:
