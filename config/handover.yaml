@@ -35,12 +35,13 @@ frames:
 
 perception:
   hands:
-    model_path: ""                    # [path] HandLandmarker .task bundle; empty = ws/models/hand_landmarker.task under the package root
+    model_path: ""                    # [path] HandLandmarker .task bundle; empty = build/models/hand_landmarker.task under the package root
     num_hands: 1                      # [count] hands MediaPipe looks for (SPEC 4: one)
     min_detection_confidence: 0.5     # [0..1] palm detector confidence
     min_presence_confidence: 0.5      # [0..1] hand presence confidence in tracking
     min_tracking_confidence: 0.5      # [0..1] landmark tracking confidence
     palm_landmarks: [0, 5, 9, 13, 17, 6, 10, 14, 18, 1, 2, 3]  # [index] world landmarks of the least-squares palm plane
+    normal_source: fused              # [world|fused] /hand_plane per frame: world-landmark plane (SPEC 4) or that refined by the depth plane of the palm pixels
     normal_window: 100                # [frames] palm normals averaged for /hand_plane
     lost_frames: 20                   # [frames] consecutive frames without a hand before hand_lost
   extractor:
@@ -49,6 +50,7 @@ perception:
     min_depth: 0.15                   # [m] nearer depth is sensor noise
     max_depth: 2.0                    # [m] farther depth is not a hand on the desk
     cube_delta: 0.12                  # [m] half side of the cube around the hand reprojected to the region of interest
+    topic_queue: 2                    # [messages] rospy queue per input topic: older frames are dropped, never a backlog
     sync_queue: 10                    # [messages] message_filters queue per topic
     sync_slop: 0.05                   # [s] largest stamp difference message_filters pairs
   segment:
@@ -56,13 +58,16 @@ perception:
     palm_keypoints: [0, 1, 5, 9, 13, 17]  # [index] keypoints whose depth locates the palm surface
     palm_quantile: 0.25               # [0..1] quantile of their heights taken as the palm (the object raises the others)
     palm_plane_threshold: 0.004       # [m] RANSAC inlier distance of the palm plane fitted in depth
-    palm_plane_iterations: 60         # [count] RANSAC iterations of that fit
+    palm_plane_iterations: 300        # [count] RANSAC iterations of that fit (at most: Open3D stops once it is likely done)
     palm_plane_min_inliers: 60        # [count] fewer inliers: fall back to the MediaPipe normal
     palm_plane_max_points: 1500       # [count] palm points subsampled for the fit (speed)
-    palm_plane_max_angle: 30.0        # [deg] depth plane further than this from the MediaPipe normal is rejected
+    palm_plane_max_angle: 45.0        # [deg] depth plane further than this from the prior normal is rejected (MediaPipe's world normal is ~26 deg off on the scene's warped photos)
+    palm_plane_rounds: 3              # [count] RANSAC fits at most: again on the points below the last plane while there are palm_plane_min_inliers of them (the palm is the lowest surface)
+    palm_plane_lower_share: 0.5       # [0..1] a lower plane replaces the last only when it holds this share of its inliers (a real palm is curved)
     object_margin: 0.006              # [m] height above the palm plane from which a point is object
     finger_keypoints: [3, 4, 7, 8, 11, 12, 15, 16, 19, 20]  # [index] distal finger joints and tips masked out as hand
     finger_radius: 0.009              # [m] half width of a finger in the hand mask
+    finger_height: 0.012              # [m] inside the finger mask, higher than this above the palm is object lying on the fingers, not finger
     yolo_weights: ""                  # [path] local YOLOv8-seg weights; empty = depth segmenter only
     yolo_confidence: 0.15             # [0..1] YOLO mask confidence (the original's)
     yolo_max_keypoint_share: 0.5      # [0..1] a YOLO mask covering more of the hand keypoints than this is the hand

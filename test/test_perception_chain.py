@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 
 import numpy as np
@@ -12,8 +13,14 @@ from handover.config import ConfigError, load
 from handover.fsm import Event, State
 from handover.perception import PerceptionError
 from handover.perception.box import BoxScore, object_points, oriented_box
-from handover.perception.hands import HandPresence, PalmNormalAverage, hand_position, palm_normal
-from handover.perception.segment import combine_masks, extract, make_segmenter
+from handover.perception.hands import (
+    HandPresence,
+    PalmNormalAverage,
+    hand_position,
+    palm_normal,
+    palm_plane_from_depth,
+)
+from handover.perception.segment import combine_masks, extract, hand_plane_normal, make_segmenter
 from handover.perception.target import PosePlanner, grasp_target
 
 CFG = load().perception
@@ -56,6 +63,47 @@ def test_missing_depth_at_the_knuckles_falls_back_to_the_median_nearby():
     depth[uv[1] - 10 : uv[1] + 11, uv[0] - 10 : uv[0] + 11] = 0.0
     with pytest.raises(PerceptionError, match="no valid depth"):
         hand_position(depth, INTR, frame.keypoints, CFG.extractor)
+
+
+def test_a_marker_lying_along_the_fingers_keeps_its_length():
+    # x of the palm frame runs to the fingertips: the marker covers the finger mask's segments
+    frame = render(palm_pose(tilt_deg=10, yaw_deg=30), size=(0.13, 0.019, 0.019), offset=(0.02, 0.0))
+    _, box = chain(frame)
+    assert np.all(np.abs(box.size - frame.size) < 0.005)
+    assert np.linalg.norm(box.centre - frame.centre) < 0.005
+
+
+def test_the_palm_plane_is_the_lowest_plane_not_the_larger_top_of_the_object():
+    rng = np.random.default_rng(3)
+    palm = np.column_stack((rng.uniform(-0.05, 0.05, (400, 2)), rng.normal(0.55, 0.001, 400)))
+    top = np.column_stack((rng.uniform(-0.04, 0.04, (800, 2)), rng.normal(0.535, 0.001, 800)))
+    cloud = np.vstack((palm, top))
+    s = CFG.segment
+    fit = palm_plane_from_depth(
+        cloud, s.palm_plane_threshold, s.palm_plane_iterations, s.palm_plane_min_inliers, 1, 0.5
+    )
+    assert abs(fit[0][2] - 0.535) < 0.002  # one RANSAC fit takes the object's top
+    fit = palm_plane_from_depth(
+        cloud, s.palm_plane_threshold, s.palm_plane_iterations, s.palm_plane_min_inliers, s.palm_plane_rounds, 0.5
+    )
+    assert abs(fit[0][2] - 0.55) < 0.002 and fit[1] @ np.array([0.0, 0.0, -1.0]) > 0.999
+
+
+def test_hand_plane_normal_refines_a_poor_world_normal_with_the_palm_depth():
+    frame = render(palm_pose(tilt_deg=15, yaw_deg=40), size=(0.074, 0.025, 0.015), offset=(0.0, 0.01))
+    truth = frame.palm[:3, 2]
+    tilt = np.radians(25.0)  # the world-landmark normal is ~26 deg off on the scene's photos
+    world = np.cos(tilt) * truth + np.sin(tilt) * frame.palm[:3, 0]
+    fused = hand_plane_normal(world, frame.keypoints, frame.depth, INTR, CFG)
+    assert np.degrees(np.arccos(np.clip(fused @ truth, -1, 1))) < 1.0
+    # no depth, no usable depth, or the SPEC's world-only source: the world normal stands
+    assert hand_plane_normal(world, frame.keypoints, None, None, CFG) is world
+    assert hand_plane_normal(world, frame.keypoints, np.zeros_like(frame.depth), INTR, CFG) is world
+    hands_world = dataclasses.replace(CFG.hands, normal_source="world")
+    assert (
+        hand_plane_normal(world, frame.keypoints, frame.depth, INTR, dataclasses.replace(CFG, hands=hands_world))
+        is world
+    )
 
 
 def test_keypoints_outside_the_image_are_refused():

@@ -43,7 +43,14 @@ def test_palm_plane_from_real_depth_is_plausible(image):
     near = np.percentile(depth[valid], 1)
     hand = valid & (depth < near + 0.06)  # the hand is the nearest thing to the camera
     points = intr.depth_to_points(depth, hand)
-    fit = palm_plane_from_depth(points, CFG.segment.palm_plane_threshold, 200, CFG.segment.palm_plane_min_inliers)
+    fit = palm_plane_from_depth(
+        points,
+        CFG.segment.palm_plane_threshold,
+        200,
+        CFG.segment.palm_plane_min_inliers,
+        CFG.segment.palm_plane_rounds,
+        CFG.segment.palm_plane_lower_share,
+    )
     assert fit is not None
     centre, normal = fit
     assert normal[2] < 0

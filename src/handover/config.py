@@ -79,6 +79,7 @@ class HandsConfig:
     min_presence_confidence: float
     min_tracking_confidence: float
     palm_landmarks: tuple[int, ...]
+    normal_source: str
     normal_window: int
     lost_frames: int
 
@@ -92,6 +93,7 @@ class ExtractorConfig:
     min_depth: float
     max_depth: float
     cube_delta: float
+    topic_queue: int
     sync_queue: int
     sync_slop: float
 
@@ -108,9 +110,12 @@ class SegmentConfig:
     palm_plane_min_inliers: int
     palm_plane_max_points: int
     palm_plane_max_angle: float
+    palm_plane_rounds: int
+    palm_plane_lower_share: float
     object_margin: float
     finger_keypoints: tuple[int, ...]
     finger_radius: float
+    finger_height: float
     yolo_weights: str
     yolo_confidence: float
     yolo_max_keypoint_share: float

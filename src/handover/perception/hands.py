@@ -23,7 +23,7 @@ from handover.config import PACKAGE_ROOT, ExtractorConfig, HandsConfig
 from handover.fsm import Event, State
 from handover.perception import EventOnce, PerceptionError
 
-DEFAULT_MODEL = PACKAGE_ROOT / "ws" / "models" / "hand_landmarker.task"
+DEFAULT_MODEL = PACKAGE_ROOT / "build" / "models" / "hand_landmarker.task"
 
 
 @dataclass(frozen=True)
@@ -63,27 +63,54 @@ def palm_normal(world: np.ndarray, landmarks: tuple[int, ...]) -> np.ndarray:
     return towards_camera(fit_plane(np.asarray(world)[list(landmarks)])[1])
 
 
-def palm_plane_from_depth(
+def _ransac_plane(
     points: np.ndarray, threshold: float, iterations: int, min_inliers: int
 ) -> tuple[np.ndarray, np.ndarray] | None:
-    """The dominant plane of a depth cloud around the palm (Open3D RANSAC, then a least-squares
-    refit on the inliers): (point, normal towards the camera), or None with too few inliers.
-
-    MediaPipe's normal comes from the colour image alone and is off by several degrees; a
-    height threshold of a few millimetres above the palm needs the depth's own plane.
-    """
+    """Open3D RANSAC plane, refitted by least squares on its inliers; None with too few."""
     import open3d as o3d
 
-    pts = np.asarray(points, dtype=float)
-    if len(pts) < max(min_inliers, 3):
+    if len(points) < max(min_inliers, 3):
         return None
-    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts))
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
     o3d.utility.random.seed(0)  # the same frame gives the same plane
     _, inliers = cloud.segment_plane(threshold, 3, iterations)
     if len(inliers) < min_inliers:
         return None
-    centroid, normal = fit_plane(pts[np.asarray(inliers)])
+    centroid, normal = fit_plane(points[np.asarray(inliers)])
     return centroid, towards_camera(normal)
+
+
+def palm_plane_from_depth(
+    points: np.ndarray, threshold: float, iterations: int, min_inliers: int, rounds: int, lower_share: float
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """The lowest dominant plane of a depth cloud around the palm: (point, normal towards the
+    camera), or None with too few inliers.
+
+    RANSAC's best plane is not always the palm: on the scene's Jenga frames a plane slanted
+    15 deg across the palm and the block's top gathered about as many inliers as the palm
+    itself (the box then came out 25 cm wide). The palm is the lowest surface under its
+    keypoints, so while ``min_inliers`` points lie more than ``threshold`` below the plane,
+    RANSAC runs on those points alone and the plane is refitted on every point near the result
+    (at most ``rounds`` fits), if that lower plane holds ``lower_share`` of the last one's
+    inliers (a real palm is curved: a patch of its rim is no surface under the plane).
+    MediaPipe's normal comes from the colour image alone and is off by tens of degrees on a
+    flat photo; a height threshold of millimetres needs the depth's own plane.
+    """
+    pts = np.asarray(points, dtype=float)
+    best = _ransac_plane(pts, threshold, iterations, min_inliers)
+    for _ in range(rounds - 1):
+        if best is None:
+            break
+        below = pts[(pts - best[0]) @ best[1] < -threshold]
+        lower = _ransac_plane(below, threshold, iterations, min_inliers)
+        if lower is None:
+            break
+        near = np.abs((pts - lower[0]) @ lower[1]) < threshold
+        if near.sum() < lower_share * np.count_nonzero(np.abs((pts - best[0]) @ best[1]) < threshold):
+            break  # a patch of a curved real palm, not a surface under the plane
+        centroid, normal = fit_plane(pts[near])
+        best = centroid, towards_camera(normal)
+    return best
 
 
 def hand_position(depth: np.ndarray, intr: Intrinsics, keypoints: np.ndarray, cfg: ExtractorConfig) -> np.ndarray:
@@ -164,7 +191,7 @@ class HandPresence:
 
 
 def model_path(configured: str) -> Path:
-    """The HandLandmarker bundle: the configured path, or the one set-up builds under ws/models/."""
+    """The HandLandmarker bundle: the configured path, or the one set-up builds under build/models/."""
     return Path(configured) if configured else DEFAULT_MODEL
 
 

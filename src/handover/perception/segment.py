@@ -95,8 +95,8 @@ def palm_plane(
     hand_normal: np.ndarray,
     cfg: SegmentConfig,
 ) -> PalmPlane:
-    """The palm surface: RANSAC in the depth inside the palm polygon when it agrees with
-    MediaPipe's normal; otherwise MediaPipe's normal through a low quantile of the palm
+    """The palm surface: the lowest RANSAC plane in the depth inside the palm polygon when it
+    agrees with the prior normal; otherwise the prior normal through a low quantile of the palm
     keypoints' heights (the object raises those it covers, never lowers them)."""
     n = np.asarray(hand_normal, dtype=float)
     n = n / np.linalg.norm(n)
@@ -106,7 +106,14 @@ def palm_plane(
     inside = points[valid & polygon.astype(bool)]
     if len(inside) > cfg.palm_plane_max_points:
         inside = inside[:: len(inside) // cfg.palm_plane_max_points + 1]
-    fit = palm_plane_from_depth(inside, cfg.palm_plane_threshold, cfg.palm_plane_iterations, cfg.palm_plane_min_inliers)
+    fit = palm_plane_from_depth(
+        inside,
+        cfg.palm_plane_threshold,
+        cfg.palm_plane_iterations,
+        cfg.palm_plane_min_inliers,
+        cfg.palm_plane_rounds,
+        cfg.palm_plane_lower_share,
+    )
     if fit is not None and np.degrees(np.arccos(np.clip(fit[1] @ n, -1, 1))) <= cfg.palm_plane_max_angle:
         return PalmPlane(*fit)
     h, w = valid.shape
@@ -122,17 +129,23 @@ def palm_plane(
 
 
 class DepthSegmenter:
-    """The object = what stands on the palm by more than ``object_margin`` and is no finger."""
+    """The object = what stands on the palm by more than ``object_margin`` and is no finger.
+
+    A finger is drawn from the keypoints, so an object lying along the fingers falls inside
+    the finger mask too (a 13 cm marker along the fingers came out 10 cm long): inside it, only
+    what rises less than ``finger_height`` above the palm is taken for the finger."""
 
     def __init__(self, cfg: SegmentConfig) -> None:
         self.cfg = cfg
 
     def segment(self, inp: SegmentInput) -> np.ndarray:
-        above = inp.valid & (inp.plane.heights(inp.points) > self.cfg.object_margin)
+        heights = inp.plane.heights(inp.points)
+        above = inp.valid & (heights > self.cfg.object_margin)
         fingers = finger_mask(
             inp.valid.shape, inp.keypoints_roi, self.cfg.finger_keypoints, self.cfg.finger_radius * inp.px_per_m
         )
-        return above & ~fingers & ~beyond_wrist(inp.valid.shape, inp.keypoints_roi)
+        hand = fingers & (heights <= self.cfg.finger_height)
+        return above & ~hand & ~beyond_wrist(inp.valid.shape, inp.keypoints_roi)
 
 
 def beyond_wrist(shape: tuple[int, int], keypoints_roi: np.ndarray) -> np.ndarray:
@@ -215,23 +228,28 @@ class Extraction:
     object_pixels: int
 
 
-def extract(
-    rgb: np.ndarray,
-    depth: np.ndarray,
-    keypoints: np.ndarray,
-    hand_normal: np.ndarray,
-    intr: Intrinsics,
-    cfg: PerceptionConfig,
-    segmenter: Segmenter,
-) -> Extraction:
-    """object_extractor's work for one synchronised frame; raises PerceptionError on bad input."""
+@dataclass(frozen=True)
+class PalmRegion:
+    """The hand's region of interest in one depth frame and the palm surface found in it."""
+
+    position: np.ndarray  # eq. 2.1 at the knuckle midpoint, camera frame [m]
+    roi: tuple[int, int, int, int]
+    points: np.ndarray  # (h, w, 3) ROI pixels deprojected [m]
+    valid: np.ndarray  # (h, w) depth valid and inside the cube
+    keypoints_roi: np.ndarray
+    plane: PalmPlane
+
+
+def palm_region(
+    depth: np.ndarray, keypoints: np.ndarray, prior_normal: np.ndarray, intr: Intrinsics, cfg: PerceptionConfig
+) -> PalmRegion:
+    """The cube around the hand (SPEC 4), its points and the palm plane; PerceptionError on bad input."""
     kps = np.asarray(keypoints, dtype=float)
     if kps.shape != (21, 2) or not np.all(np.isfinite(kps)):
         raise PerceptionError(f"expected 21 finite keypoints, got shape {kps.shape}")
-    if depth.shape != (intr.height, intr.width) or rgb.shape[:2] != depth.shape:
-        sizes = f"{rgb.shape[:2]}, {depth.shape}"
-        raise PerceptionError(f"image sizes {sizes} differ from camera_info {intr.width}x{intr.height}")
-    normal = np.asarray(hand_normal, dtype=float)
+    if depth.shape != (intr.height, intr.width):
+        raise PerceptionError(f"depth size {depth.shape} differs from camera_info {intr.width}x{intr.height}")
+    normal = np.asarray(prior_normal, dtype=float)
     if normal.shape != (3,) or not np.all(np.isfinite(normal)) or np.linalg.norm(normal) < 1e-6:
         raise PerceptionError(f"hand plane normal {normal} is not a direction")
     position = hand_position(depth, intr, kps, cfg.extractor)
@@ -242,14 +260,56 @@ def extract(
     valid &= np.abs(points - position.astype(np.float32)).max(axis=-1) <= cfg.extractor.cube_delta
     kps_roi = kps - np.array(roi[:2], dtype=float)
     plane = palm_plane(points, valid, kps_roi, normal, cfg.segment)
-    inp = SegmentInput(rgb, roi, kps, plane, points, valid, intr.fx / position[2])
+    return PalmRegion(position, roi, points, valid, kps_roi, plane)
+
+
+def hand_plane_normal(
+    world_normal: np.ndarray,
+    keypoints: np.ndarray,
+    depth: np.ndarray | None,
+    intr: Intrinsics | None,
+    cfg: PerceptionConfig,
+) -> np.ndarray:
+    """One frame's /hand_plane normal (before the 100-frame average of SPEC 4).
+
+    ``normal_source: world`` is SPEC 4's least-squares plane of the world landmarks. ``fused``
+    (default) refines it with the depth plane of the palm pixels (``palm_plane``, the world
+    normal as its prior and fallback): on the scene's warped palm photos the world normal is
+    about 26 deg off, the fused one under 1 deg. Without usable depth the world normal stands.
+    """
+    if cfg.hands.normal_source not in ("world", "fused"):
+        raise ConfigError(f"hands.normal_source {cfg.hands.normal_source!r}: expected 'world' or 'fused'")
+    if cfg.hands.normal_source == "world" or depth is None or intr is None:
+        return world_normal
+    try:
+        return palm_region(depth, keypoints, world_normal, intr, cfg).plane.normal
+    except PerceptionError:
+        return world_normal
+
+
+def extract(
+    rgb: np.ndarray,
+    depth: np.ndarray,
+    keypoints: np.ndarray,
+    hand_normal: np.ndarray,
+    intr: Intrinsics,
+    cfg: PerceptionConfig,
+    segmenter: Segmenter,
+) -> Extraction:
+    """object_extractor's work for one synchronised frame; raises PerceptionError on bad input."""
+    if rgb.shape[:2] != depth.shape:
+        raise PerceptionError(f"colour {rgb.shape[:2]} and depth {depth.shape} sizes differ")
+    region = palm_region(depth, keypoints, hand_normal, intr, cfg)
+    plane, kps = region.plane, np.asarray(keypoints, dtype=float)
+    inp = SegmentInput(rgb, region.roi, kps, plane, region.points, region.valid, intr.fx / region.position[2])
     mask = segmenter.segment(inp)
-    u0, v0, u1, v1 = roi
+    u0, v0, u1, v1 = region.roi
     object_depth = np.zeros(depth.shape, dtype=np.float32)
     object_depth[v0:v1, u0:u1][mask] = depth[v0:v1, u0:u1][mask]
     # The hand pose sits on the palm surface under the knuckle pixel (the same point as eq. 2.1
     # when the knuckles are visible; the palm, not the object's top, when the object covers them).
+    position = region.position
     ray = position / np.linalg.norm(position)
     along = ray @ plane.normal
     on_palm = ray * (plane.point @ plane.normal) / along if abs(along) > 1e-6 else position
-    return Extraction(hand_frame(on_palm, plane.normal, kps, intr), roi, object_depth, int(mask.sum()))
+    return Extraction(hand_frame(on_palm, plane.normal, kps, intr), region.roi, object_depth, int(mask.sum()))
