@@ -17,7 +17,7 @@ import numpy as np
 import rospy
 import tf2_ros
 from geometry_msgs.msg import Pose, PoseArray
-from sensor_msgs.msg import Image, JointState
+from sensor_msgs.msg import CameraInfo, JointState
 from std_msgs.msg import Float64, String
 from trajectory_msgs.msg import JointTrajectory
 
@@ -51,7 +51,10 @@ class PandaMotionNode:
         rospy.Subscriber("state", String, self.on_state, queue_size=20)
         rospy.Subscriber("event", String, self.on_event, queue_size=50)
         rospy.Subscriber("pose_target_typed", PoseStampedTyped, self.on_target, queue_size=5)
-        rospy.Subscriber("camera/color/image_raw", Image, self.on_frame, queue_size=2, buff_size=2**24)
+        # One /joint_poses per camera frame, keyed on the frame's camera_info: the same stamps as
+        # the images, without deserialising an image (an image queue would drop frames under load,
+        # and the occlusion node would then pass those frames through undrawn).
+        rospy.Subscriber("camera/aligned_depth_to_color/camera_info", CameraInfo, self.on_frame, queue_size=30)
         self.timer = rospy.Timer(rospy.Duration(1.0 / m.tick_rate), self.on_tick)
 
     # -- inputs ----------------------------------------------------------------------------
@@ -112,7 +115,7 @@ class PandaMotionNode:
             now = rospy.get_time()
             self.apply(self.policy.on_tick(now), now)
 
-    def on_frame(self, msg: Image) -> None:
+    def on_frame(self, msg: CameraInfo) -> None:
         stamp = msg.header.stamp
         with self.lock:
             q = self.history.at(stamp.to_sec(), self.cfg.motion.joint_state_timeout)
