@@ -216,3 +216,25 @@ scene:
   compression: lz4          # [none|bz2|lz4] rosbag chunk compression
   start_time: 1700000000.0  # [s] ROS time stamp of the first frame of every bag (reproducible bags)
   catalogue_profiles: [fluid, rest15, rest10]  # [profiles] made by make_scene_bag --all (x 3 trajectories x 3 objects)
+
+evaluation:
+  bag_dir: build/bags/catalogue     # [path] generated bags the experiments use (relative to the package root unless absolute)
+  run_dir: build/runs               # [path] one RunRecord JSON per run, for resuming (relative to the package root)
+  results_dir: results              # [path] experiments.json, experiments.md and plots (relative to the package root)
+  bag_seed: 1                       # [-] scene seed of the catalogue bags
+  startup_timeout: 120.0            # [s wall] the graph must publish /state within this after roslaunch starts
+  end_margin: 2.0                   # [s sim] recording stops this long after the bag's last message
+  run_timeout_factor: 3.0           # [x] a run is abandoned after this many times the bag's playing time (wall)
+  shutdown_timeout: 20.0            # [s wall] wait for roslaunch to exit after SIGINT before it is killed
+  tcp_period: 0.04                  # [s sim] gripper TCP recorded at most this often
+  reach_xy: 0.02                    # [m] horizontal TCP-object distance under which the hand's pose counts as reached
+  reach_z_max: 0.12                 # [m] ... with the TCP at most this far above the object centre (target lift 0.06)
+  observe_xy: 0.05                  # [m] a trajectory whose last TCP lies this close (horizontally) to the object heads toward it
+  planning_window: 1.0              # [s wall] a trajectory sent this soon after a target counts as planned for that target
+  thresholds: [0.015, 0.03, 0.05, 0.07]  # [m] reactive_thr values of the threshold sweep (thesis tables 3.1-3.3)
+  plot_dpi: 70                      # [dpi] resolution of the PNG plots (kept small: committed)
+  experiments:                      # [profile, mode] bags and FSM mode of each thesis experiment (chapter 4.2)
+    sweep: {scene: fluid, mode: grasp}           # 3.6: threshold tuning on the fluid bags
+    exp1: {scene: fluid, mode: grasp}            # 4.2.1: follow fluid motion, grasp at the end; counts observed poses
+    exp2: {scene: rest15, mode: keep_reaching}   # 4.2.2: 15 s per pose, no grasp; counts reached poses
+    exp3: {scene: rest10, mode: keep_reaching}   # 4.2.3: 15 s then 10 s per pose, no grasp; counts reached poses

@@ -397,6 +397,46 @@ class SceneConfig:
 
 
 @dataclasses.dataclass(frozen=True)
+class ExperimentConfig:
+    """Which bags (scene profile) and which FSM mode one thesis experiment uses."""
+
+    scene: str
+    mode: str
+
+
+@dataclasses.dataclass(frozen=True)
+class ExperimentsConfig:
+    """The threshold sweep (thesis 3.6) and experiments 1-3 (thesis 4.2)."""
+
+    sweep: ExperimentConfig
+    exp1: ExperimentConfig
+    exp2: ExperimentConfig
+    exp3: ExperimentConfig
+
+
+@dataclasses.dataclass(frozen=True)
+class EvaluationConfig:
+    """The run recorder, the metrics' tolerances and the experiments runner (issue 7)."""
+
+    bag_dir: str
+    run_dir: str
+    results_dir: str
+    bag_seed: int
+    startup_timeout: float
+    end_margin: float
+    run_timeout_factor: float
+    shutdown_timeout: float
+    tcp_period: float
+    reach_xy: float
+    reach_z_max: float
+    observe_xy: float
+    planning_window: float
+    thresholds: tuple[float, ...]
+    plot_dpi: int
+    experiments: ExperimentsConfig
+
+
+@dataclasses.dataclass(frozen=True)
 class Config:
     """The whole parameter tree; one attribute per top-level YAML section."""
 
@@ -407,6 +447,7 @@ class Config:
     perception: PerceptionConfig
     motion: MotionConfig
     scene: SceneConfig
+    evaluation: EvaluationConfig
 
 
 def _build(cls: type, data: Any, where: str) -> Any:
