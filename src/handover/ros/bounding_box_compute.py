@@ -76,9 +76,10 @@ def main() -> None:
         box_pub.publish(msg)
         marker_pub.publish(markers(hand.header, box.pose, box.size, hand_pose))
 
+    queue = cfg.extractor.topic_queue
     subs = [
-        message_filters.Subscriber("/hand_pose", PoseStamped),
-        message_filters.Subscriber("/object_depth_img", Image, buff_size=2**24),
+        message_filters.Subscriber("/hand_pose", PoseStamped, queue_size=queue),
+        message_filters.Subscriber("/object_depth_img", Image, queue_size=queue, buff_size=2**24),
     ]
     message_filters.TimeSynchronizer(subs, cfg.extractor.sync_queue).registerCallback(on_frame)
     rospy.spin()

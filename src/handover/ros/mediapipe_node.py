@@ -1,11 +1,17 @@
-"""The ``mediapipe`` node: colour image -> /2d_kps, /hand_plane, hand_seen / hand_lost (SPEC 2, 4).
+"""The ``mediapipe`` node: colour image (+ aligned depth) -> /2d_kps, /hand_plane, hand_seen /
+hand_lost (SPEC 2, 4).
 
 /hand_plane is a geometry_msgs/Vector3Stamped in the image's (camera optical) frame: the palm
-normal averaged over the last frames, unit length, pointing from the palm towards the camera.
+normal averaged over the last ``normal_window`` frames, unit length, pointing from the palm
+towards the camera. With ``hands.normal_source: fused`` (default) each frame's world-landmark
+normal is refined by the depth plane of the palm pixels (handover.perception.segment.
+hand_plane_normal), so the node also takes the aligned depth and camera_info, paired with the
+colour by message_filters; a frame whose depth is unusable keeps the world-landmark normal.
 """
 
 from __future__ import annotations
 
+import message_filters
 import numpy as np
 import rospy
 from geometry_msgs.msg import Vector3Stamped
@@ -13,31 +19,39 @@ from sensor_msgs.msg import Image
 
 from handover.msg import Keypoints2D
 from handover.perception.hands import HandPresence, MediaPipeHandDetector, PalmNormalAverage, palm_normal
-from handover.ros.convert import EncodingError, image_to_rgb
+from handover.perception.segment import hand_plane_normal
+from handover.ros.convert import EncodingError, image_to_depth_m, image_to_rgb
 from handover.ros.params import load_config
-from handover.ros.perception_glue import EventPublisher, StateListener, colour_topic, warn
+from handover.ros.perception_glue import DEPTH, CameraInfoCache, EventPublisher, StateListener, colour_topic, warn
 
 NAME = "mediapipe"
 
 
 def main() -> None:
     rospy.init_node(NAME)
-    cfg = load_config().perception.hands
+    perception = load_config().perception
+    cfg = perception.hands
     detector = MediaPipeHandDetector(cfg)
     rospy.on_shutdown(detector.close)
     presence = HandPresence(cfg.lost_frames)
     average = PalmNormalAverage(cfg.normal_window)
     state = StateListener(presence.state_changed)
+    camera = CameraInfoCache()
     send = EventPublisher()
     kps_pub = rospy.Publisher("/2d_kps", Keypoints2D, queue_size=1)
     plane_pub = rospy.Publisher("/hand_plane", Vector3Stamped, queue_size=1)
 
-    def on_image(msg: Image) -> None:
+    def on_image(msg: Image, depth_msg: Image) -> None:
         try:
             rgb = image_to_rgb(msg)
         except EncodingError as exc:
             warn(NAME, str(exc))
             return
+        try:
+            depth = image_to_depth_m(depth_msg)
+        except EncodingError as exc:
+            warn(NAME, f"{exc}; palm normal from the world landmarks only")
+            depth = None
         hand = detector.detect(rgb, msg.header.stamp.to_sec())
         event = presence.update(hand is not None, state.state)
         if event is not None:
@@ -48,12 +62,14 @@ def main() -> None:
             return
         pixels = np.clip(np.round(hand.keypoints), -32768, 32767).astype(np.int16)
         kps_pub.publish(Keypoints2D(header=msg.header, x=pixels[:, 0].tolist(), y=pixels[:, 1].tolist()))
-        normal = average.add(palm_normal(hand.world, cfg.palm_landmarks))
+        world = palm_normal(hand.world, cfg.palm_landmarks)
+        normal = average.add(hand_plane_normal(world, hand.keypoints, depth, camera.intr, perception))
         plane = Vector3Stamped(header=msg.header)
         plane.vector.x, plane.vector.y, plane.vector.z = (float(c) for c in normal)
         plane_pub.publish(plane)
 
-    topic = colour_topic()
-    rospy.Subscriber(topic, Image, on_image, queue_size=1, buff_size=2**24)
-    rospy.loginfo(f"{NAME}: hands from {topic}")
+    topic, ex = colour_topic(), perception.extractor
+    subs = [message_filters.Subscriber(t, Image, queue_size=ex.topic_queue, buff_size=2**24) for t in (topic, DEPTH)]
+    message_filters.ApproximateTimeSynchronizer(subs, ex.sync_queue, ex.sync_slop).registerCallback(on_image)
+    rospy.loginfo(f"{NAME}: hands from {topic}, palm depth from {DEPTH}")
     rospy.spin()

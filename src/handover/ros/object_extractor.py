@@ -15,10 +15,9 @@ from handover.perception import PerceptionError
 from handover.perception.segment import extract, make_segmenter
 from handover.ros.convert import EncodingError, depth_to_image, image_to_depth_m, image_to_rgb, matrix_to_pose
 from handover.ros.params import load_config
-from handover.ros.perception_glue import CAMERA_INFO, CameraInfoCache, colour_topic, warn
+from handover.ros.perception_glue import CAMERA_INFO, DEPTH, CameraInfoCache, colour_topic, warn
 
 NAME = "object_extractor"
-DEPTH = "/camera/aligned_depth_to_color/image_raw"
 
 
 def main() -> None:
@@ -47,11 +46,12 @@ def main() -> None:
         pose_pub.publish(pose)
         depth_pub.publish(depth_to_image(result.object_depth, depth_msg.header))
 
+    queue = cfg.extractor.topic_queue
     subs = [
-        message_filters.Subscriber(colour_topic(), Image, buff_size=2**24),
-        message_filters.Subscriber(DEPTH, Image, buff_size=2**24),
-        message_filters.Subscriber("/2d_kps", Keypoints2D),
-        message_filters.Subscriber("/hand_plane", Vector3Stamped),
+        message_filters.Subscriber(colour_topic(), Image, queue_size=queue, buff_size=2**24),
+        message_filters.Subscriber(DEPTH, Image, queue_size=queue, buff_size=2**24),
+        message_filters.Subscriber("/2d_kps", Keypoints2D, queue_size=queue),
+        message_filters.Subscriber("/hand_plane", Vector3Stamped, queue_size=queue),
     ]
     sync = message_filters.ApproximateTimeSynchronizer(subs, cfg.extractor.sync_queue, cfg.extractor.sync_slop)
     sync.registerCallback(on_frame)

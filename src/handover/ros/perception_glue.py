@@ -13,6 +13,7 @@ from handover.fsm import Event, State
 from handover.ros.convert import intrinsics
 
 CAMERA_INFO = "/camera/aligned_depth_to_color/camera_info"
+DEPTH = "/camera/aligned_depth_to_color/image_raw"
 
 
 def colour_topic() -> str:
