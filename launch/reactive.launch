@@ -29,7 +29,7 @@
 
   <!-- The camera: a bag, or the live driver plus the lab's static frames (SPEC 7). -->
   <node if="$(eval bag != '')" pkg="rosbag" type="play" name="player" required="true"
-        args="--clock --hz 200 --wait-for-subscribers -d 1 -r $(arg rate) $(arg bag) --topics $(arg camera_topics)"/>
+        args="--clock --hz 250 --wait-for-subscribers -d 1 -r $(arg rate) $(arg bag) --topics $(arg camera_topics)"/>
   <node unless="$(eval bag != '')" pkg="handover" type="static_frames" name="static_frames"/>
 
   <!-- Perception (SPEC 4, 5) -->

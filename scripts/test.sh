@@ -38,6 +38,19 @@ else
 fi
 
 echo "== graph tests (rostest)"
+# The bags they replay are generated (seeded) and cached, keyed by what makes them; see
+# test/graph/bags.txt. An older cache is removed (bags are large).
+key=$(cat src/handover/scene/*.py src/handover/ros/make_scene_bag.py config/handover.yaml test/graph/bags.txt | sha256sum | cut -c1-12)
+export HANDOVER_BAGS="$ROOT/build/bags/test-$key"
+find "$ROOT/build/bags" -maxdepth 1 -name 'test-*' ! -name "test-$key" -exec rm -rf {} + 2>/dev/null
+mkdir -p "$HANDOVER_BAGS"
+while read -r name args; do
+  case "$name" in "" | "#"*) continue ;; esac
+  [ -f "$HANDOVER_BAGS/$name.bag" ] && continue
+  # shellcheck disable=SC2086
+  rosrun handover make_scene_bag $args -o "$HANDOVER_BAGS/$name.bag" > "$RESULTS/bag-$name.log" 2>&1 \
+    || { tail -n 20 "$RESULTS/bag-$name.log"; record "bag $name" 1; }
+done < test/graph/bags.txt
 for t in test/graph/*.test; do
   name=$(basename "$t" .test)
   log="$RESULTS/rostest-$name.log"

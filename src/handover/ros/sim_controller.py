@@ -26,7 +26,6 @@ class SimControllerNode:
         self.pub = rospy.Publisher("/joint_states", JointState, queue_size=10)
         rospy.Subscriber(cfg.command_topic, JointTrajectory, self.on_command, queue_size=5)
         rospy.Subscriber(cfg.gripper.topic, Float64, self.on_gripper, queue_size=5)
-        self.last_stamp = -1.0
         self.timer = rospy.Timer(rospy.Duration(1.0 / cfg.sim.rate), self.on_timer)
 
     def on_command(self, msg: JointTrajectory) -> None:
@@ -45,12 +44,9 @@ class SimControllerNode:
         self.controller.grip(msg.data, rospy.get_time())
 
     def on_timer(self, event: rospy.timer.TimerEvent) -> None:
-        now = rospy.get_time()
-        # Under /use_sim_time the clock advances in /clock steps (rosbag play: 100 Hz), coarser than
-        # this timer: a second state with the same stamp would only be dropped by tf as repeated.
-        if now <= self.last_stamp:
-            return
-        self.last_stamp = now
+        # The scheduled time, not now: under /use_sim_time the clock moves in /clock steps, so
+        # two ticks could read the same now, and tf drops a repeated stamp.
+        now = event.current_expected.to_sec()
         q, v = self.controller.state(now)
         finger = self.controller.finger(now)
         msg = JointState()
