@@ -44,6 +44,12 @@ key=$(cat src/handover/scene/*.py src/handover/ros/make_scene_bag.py config/hand
 export HANDOVER_BAGS="$ROOT/build/bags/test-$key"
 find "$ROOT/build/bags" -maxdepth 1 -name 'test-*' ! -name "test-$key" -exec rm -rf {} + 2>/dev/null
 mkdir -p "$HANDOVER_BAGS"
+# A virtual screen for the rviz test; its screenshot is kept with the results.
+for display in $(seq 90 130); do [ -e "/tmp/.X$display-lock" ] || break; done
+Xvfb ":$display" -screen 0 1280x800x24 -nolisten tcp > /dev/null 2>&1 &
+xvfb=$!
+trap 'kill $xvfb 2> /dev/null' EXIT
+export DISPLAY=":$display" HANDOVER_SCREENSHOT="$RESULTS/rviz.png"
 while read -r name args; do
   case "$name" in "" | "#"*) continue ;; esac
   [ -f "$HANDOVER_BAGS/$name.bag" ] && continue
