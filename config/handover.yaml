@@ -238,3 +238,28 @@ evaluation:
     exp1: {scene: fluid, mode: grasp}            # 4.2.1: follow fluid motion, grasp at the end; counts observed poses
     exp2: {scene: rest15, mode: keep_reaching}   # 4.2.2: 15 s per pose, no grasp; counts reached poses
     exp3: {scene: rest10, mode: keep_reaching}   # 4.2.3: 15 s then 10 s per pose, no grasp; counts reached poses
+
+watchdog:
+  perception_timeout: 0.5   # [s] no /3d_object_bb (or target) this long while MOVING -> the arm stops (motion strategies)
+  frame_timeout: 0.5        # [s] no colour frame this long while MOVING or REACHING -> the arm stops
+
+faults:                     # fault injection for tests only (fault_filter node, handover.faults); the defaults inject nothing
+  active: []                # [names] faults the filter injects: dropout burst reorder depth_nan depth_zero depth_saturated encoding info_size tf_jump tf_gap second_hand hand_leaves
+  onset_state: MOVING       # [state] the faults begin when /state first becomes this; empty = at the first frame
+  onset_delay: 0.3          # [s] ... this long after that
+  duration: 1.0             # [s] how long each fault lasts (a drop-out: 0.2-3 s)
+  burst_hold: 0.5           # [s] burst: frames held back this long, then sent at once
+  reorder_window: 4         # [frames] reorder: frames shuffled within windows of this many
+  seed: 8                   # [-] random seed of the reordering and of the planner failures
+  hand_margin: 0.02         # [m] pixels this much nearer than the desk plane are the hand (and object) region
+  hand_dilate: 7            # [px] the hand region grown by this (MediaPipe must not see a hand's outline)
+  saturated_depth: 65.535   # [m] depth_saturated: the value written over the hand (16UC1 65535 mm)
+  wrong_colour_encoding: yuv422  # [encoding] encoding: label the colour image with this
+  wrong_depth_encoding: 8UC1     # [encoding] encoding: label the depth image with this
+  info_scale: 0.5           # [x] info_size: camera_info width, height and K scaled by this (images unchanged)
+  tf_jump: [0.0, 0.1, 0.0]  # [m] tf_jump: the camera_link transform moved by this (in marker_table)
+  second_hand_offset: [-220, 40]  # [px] second_hand: the hand region copied this far (u, v) into the image
+  planner_failure_rate: 0.0 # [0..1] TEST ONLY: share of plans the motion node fails on purpose (0 = never)
+  planner_delay: 0.0        # [s] TEST ONLY: extra time every plan takes (a planner timing out)
+  limit_tolerance: 0.02     # [fraction] command checker: a command beyond (1 + this) x a limit violates it
+  stop_speed: 0.01          # [rad/s] every joint slower than this counts as stopped (stop-time figures)

@@ -437,6 +437,39 @@ class EvaluationConfig:
 
 
 @dataclasses.dataclass(frozen=True)
+class WatchdogConfig:
+    """The motion side's perception watchdog (issue 8): no fresh input -> the arm stops."""
+
+    perception_timeout: float
+    frame_timeout: float
+
+
+@dataclasses.dataclass(frozen=True)
+class FaultsConfig:
+    """Fault injection (fault_filter node, handover.faults; issue 8). Test-only settings."""
+
+    active: tuple[str, ...]
+    onset_state: str
+    onset_delay: float
+    duration: float
+    burst_hold: float
+    reorder_window: int
+    seed: int
+    hand_margin: float
+    hand_dilate: int
+    saturated_depth: float
+    wrong_colour_encoding: str
+    wrong_depth_encoding: str
+    info_scale: float
+    tf_jump: tuple[float, ...]
+    second_hand_offset: tuple[int, ...]
+    planner_failure_rate: float
+    planner_delay: float
+    limit_tolerance: float
+    stop_speed: float
+
+
+@dataclasses.dataclass(frozen=True)
 class Config:
     """The whole parameter tree; one attribute per top-level YAML section."""
 
@@ -448,6 +481,8 @@ class Config:
     motion: MotionConfig
     scene: SceneConfig
     evaluation: EvaluationConfig
+    watchdog: WatchdogConfig
+    faults: FaultsConfig
 
 
 def _build(cls: type, data: Any, where: str) -> Any:

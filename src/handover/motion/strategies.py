@@ -20,6 +20,14 @@ End of a grasp: target_reached -> stop, close the hand, wait ``close_time``, go 
 ``end`` and, with ``start_after_end``, ``start`` (MOVING_DOWN -> IDLE) so that the next cycle
 begins by itself. In keep_reaching mode target_reached does not grasp: the arm stays and the
 next target (TRACKING again) moves it on.
+
+Watchdogs (issue 8): stale joint states stop the arm with an empty command (the controller
+brakes; nothing is known to plan from). Stale perception (no box for
+``watchdog.perception_timeout`` while MOVING) or no camera frame (``watchdog.frame_timeout``
+while MOVING or REACHING) stops an arm moving toward the hand with a braking trajectory within
+the limits, tells ``PERCEPTION_STALE`` and holds; once input is fresh again the arm resumes
+toward its target. Each perception watchdog is armed by the first message of its kind (a
+graph without a camera has no targets either).
 """
 
 from __future__ import annotations
@@ -30,9 +38,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from handover.config import Config
+from handover.faults import FlakyPlanner, wants_flaky_planner
 from handover.fsm import Event, State
 from handover.motion.planner import MotionPlanner, PlanningError
 from handover.motion.timing import Trajectory
+
+# Told on /event when the perception watchdog stops the arm; changes no state. The one place to
+# replace by an Event member once fsm.py has one (proposed: PERCEPTION_STALE = "perception_stale").
+PERCEPTION_STALE = "perception_stale"
 
 
 class Mode(enum.Enum):
@@ -44,6 +57,7 @@ class Mode(enum.Enum):
     GRASPING = "grasping"  # stopped at the target, the hand closing
     HOME_AFTER_GRASP = "home_after_grasp"  # the end of a handover: `end` when home
     HOME_THEN_TARGET = "home_then_target"  # baseline: all the way home, then the pending target
+    HELD = "held"  # stopped short of the target by the perception watchdog: resumes when fresh
 
 
 @dataclass
@@ -78,6 +92,8 @@ class MotionPolicy:
         self._grasp_until = 0.0
         self._hand_open: bool | None = None
         self._last_failure = -np.inf
+        self._perceived: float | None = None  # last /3d_object_bb; None = watchdog not armed
+        self._framed: float | None = None  # last colour frame; None = watchdog not armed
 
     # -- inputs ----------------------------------------------------------------------------
     def on_state(self, state: State) -> None:
@@ -87,7 +103,17 @@ class MotionPolicy:
     def on_joint_state(self, q: np.ndarray, v: np.ndarray, now: float) -> None:
         self._q, self._v, self._stamp = np.asarray(q, dtype=float), np.asarray(v, dtype=float), now
 
+    def on_perception(self, now: float) -> None:
+        """A box arrived (/3d_object_bb, whatever its score): perception is alive."""
+        self._perceived = now
+
+    def on_frame(self, now: float) -> None:
+        """A colour frame arrived: the camera is alive."""
+        self._framed = now
+
     def on_event(self, event: Event, now: float) -> Actions:
+        if self.state is State.STOPPED:
+            return Actions()  # nothing moves before `start`
         if event is Event.MOVING_AWAY_TO_HOME and self.mode not in (Mode.GRASPING, Mode.HOME_AFTER_GRASP):
             return self.on_move_away(now)
         return Actions()
@@ -107,6 +133,8 @@ class MotionPolicy:
                 out.warnings.append("joint states missing or stale: stopping the arm")
                 self._traj, self.mode = None, Mode.NONE
             return out
+        if self._perception_watchdog(now, out):
+            return out
         running = self._traj is not None and now < self._traj_start + self._traj.duration
         if not running:
             self._traj = None
@@ -117,6 +145,32 @@ class MotionPolicy:
         elif not running and self.mode in (Mode.TO_HOME, Mode.HOME_AFTER_GRASP, Mode.HOME_THEN_TARGET):
             self._arrived_home(now, out)
         return out
+
+    def stale_perception(self, now: float) -> str | None:
+        """Why the arm must not move on toward the hand now (issue 8), or None."""
+        w = self.cfg.watchdog
+        toward_hand = self.state in (State.MOVING, State.REACHING)
+        if toward_hand and self._framed is not None and now - self._framed > w.frame_timeout:
+            return f"no camera frame for {now - self._framed:.2f} s"
+        if self.state is State.MOVING and self._perceived is not None and now - self._perceived > w.perception_timeout:
+            return f"no fresh perception (/3d_object_bb) for {now - self._perceived:.2f} s"
+        return None
+
+    def _perception_watchdog(self, now: float, out: Actions) -> bool:
+        """Stop and hold an arm moving toward the hand on stale input; resume when fresh.
+        True when this tick is spent (stopped or still holding)."""
+        why = self.stale_perception(now)
+        if why is not None and self.mode is Mode.TO_TARGET:
+            out.trajectory = self._send(self.planner.stop(*self.current(now)), now)
+            out.events.append(PERCEPTION_STALE)
+            out.warnings.append(why + ": stopping the arm")
+            self.mode = Mode.HELD
+            return True
+        if self.mode is not Mode.HELD:
+            return False
+        if why is None and self.state in (State.MOVING, State.REACHING):
+            self._go(now, out, Mode.TO_TARGET, target=self.target)  # perception is back: on to the target
+        return True
 
     def _check_target(self, now: float, out: Actions) -> None:
         distance = float(np.linalg.norm(self.robot.tcp(self._q)[:3, 3] - self.target[:3, 3]))
@@ -234,7 +288,7 @@ class BaselineStrategy(MotionPolicy):
         out = Actions()
         if self.mode in (Mode.GRASPING, Mode.HOME_AFTER_GRASP):
             return out
-        if self.state is State.MOVING and self.mode is Mode.TO_TARGET:
+        if self.state is State.MOVING and self.mode in (Mode.TO_TARGET, Mode.HELD):
             moved = float(np.linalg.norm(target[:3, 3] - self.target[:3, 3]))
             if moved > self.m.baseline_thr:
                 out.events.append(Event.HAND_MOVED)
@@ -243,7 +297,7 @@ class BaselineStrategy(MotionPolicy):
             return out
         if self.mode is Mode.HOME_THEN_TARGET:
             self.pending = target  # on the way home already: remember the latest target
-        elif self.mode in (Mode.TO_TARGET, Mode.TO_HOME):
+        elif self.mode in (Mode.TO_TARGET, Mode.TO_HOME, Mode.HELD):
             self.pending = target
             self._go(now, out, Mode.HOME_THEN_TARGET, home=True)
         elif not self._already_there(target):
@@ -263,4 +317,7 @@ def make_policy(cfg: Config, planner: MotionPlanner | None = None) -> MotionPoli
     strategies = {"reactive": ReactiveStrategy, "baseline": BaselineStrategy}
     if cfg.motion.strategy not in strategies:
         raise ValueError(f"motion.strategy {cfg.motion.strategy!r} is not one of {sorted(strategies)}")
-    return strategies[cfg.motion.strategy](cfg, planner or MotionPlanner(cfg.motion))
+    planner = planner or MotionPlanner(cfg.motion)
+    if wants_flaky_planner(cfg.faults):
+        planner = FlakyPlanner(planner, cfg.faults)  # test-only fault injection (issue 8)
+    return strategies[cfg.motion.strategy](cfg, planner)

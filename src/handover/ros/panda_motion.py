@@ -4,7 +4,8 @@ Converts messages and calls the strategy (handover.motion.strategies): targets f
 ``pose_target_typed``, ``event`` and ``state`` in, ``event`` (motion_started, near_target,
 target_reached, end, start, motion_failed), JointTrajectory commands on ``motion.command_topic``
 and the finger width on ``motion.gripper.topic`` out. A timer at ``motion.tick_rate`` runs the
-distance checks and the joint-state watchdog. On every colour frame it also publishes
+distance checks and the watchdogs (joint states; ``3d_object_bb``
+and colour frames while the arm moves toward the hand). On every colour frame it also publishes
 ``joint_poses``: the origins of the SPEC 6 links in the camera frame, for the joint state
 interpolated at the frame's stamp, stamped with that frame's stamp (for the occlusion node).
 """
@@ -25,7 +26,7 @@ from handover.fsm import State, parse_event
 from handover.motion.robot import ARM_JOINTS
 from handover.motion.strategies import Actions, make_policy
 from handover.motion.timing import JointHistory
-from handover.msg import PoseStampedTyped
+from handover.msg import BoundingBox3DStamped, PoseStampedTyped
 from handover.ros.convert import pose_to_matrix, trajectory_to_msg, transform_to_matrix
 from handover.ros.params import load_config
 
@@ -51,6 +52,7 @@ class PandaMotionNode:
         rospy.Subscriber("state", String, self.on_state, queue_size=20)
         rospy.Subscriber("event", String, self.on_event, queue_size=50)
         rospy.Subscriber("pose_target_typed", PoseStampedTyped, self.on_target, queue_size=5)
+        rospy.Subscriber("3d_object_bb", BoundingBox3DStamped, self.on_box, queue_size=5)
         # One /joint_poses per camera frame, keyed on the frame's camera_info: the same stamps as
         # the images, without deserialising an image (an image queue would drop frames under load,
         # and the occlusion node would then pass those frames through undrawn).
@@ -110,6 +112,10 @@ class PandaMotionNode:
             now = rospy.get_time()
             self.apply(self.policy.on_target(target, now), now)
 
+    def on_box(self, msg: BoundingBox3DStamped) -> None:
+        with self.lock:
+            self.policy.on_perception(rospy.get_time())
+
     def on_tick(self, event: rospy.timer.TimerEvent) -> None:
         with self.lock:
             now = rospy.get_time()
@@ -118,6 +124,7 @@ class PandaMotionNode:
     def on_frame(self, msg: CameraInfo) -> None:
         stamp = msg.header.stamp
         with self.lock:
+            self.policy.on_frame(rospy.get_time())
             q = self.history.at(stamp.to_sec(), self.cfg.motion.joint_state_timeout)
             origins = None if q is None else self.policy.robot.joint_pose_origins(q)
         if origins is None:
