@@ -18,12 +18,13 @@ def _seconds(values: list[float]) -> str:
     return f"mean {mean(values):.3f} s, median {statistics.median(values):.3f} s, p95 {p95:.3f} s (n={len(values)})"
 
 
-def _visit_lines(metrics: RunMetrics) -> list[str]:
+def _visit_lines(metrics: RunMetrics, t0: float) -> list[str]:
+    """One line per visit, times from the bag's start."""
     lines = []
     for v in metrics.visits:
         reaction = "" if v.reaction is None else f", reaction {v.reaction:.2f} s"
         lines.append(
-            f"  {v.visit.index}. mark {v.visit.mark} {v.visit.start:.1f}-{v.visit.end:.1f} s: "
+            f"  {v.visit.index}. mark {v.visit.mark} {v.visit.start - t0:.1f}-{v.visit.end - t0:.1f} s: "
             f"{'observed' if v.observed else 'NOT observed'}, {'reached' if v.reached else 'NOT reached'}"
             f"{' (target_reached sent)' if v.reached_event else ''}{reaction}"
         )
@@ -46,7 +47,7 @@ def summarise(record: RunRecord, cfg: EvaluationConfig) -> str:
         "  states: " + (" -> ".join(states) if states else "none"),
         f"  poses observed {metrics.observed}/{n}, reached {metrics.reached}/{n} "
         f"(target_reached sent during {metrics.reached_events}/{n})",
-        *_visit_lines(metrics),
+        *_visit_lines(metrics, m.bag_start),
         f"  pose computation (object_seen -> motion_started): {_seconds(metrics.pose_computation)}",
         f"  planning (target -> trajectory): {_seconds(metrics.planning)}",
         f"  total (hand_seen -> end): {_seconds(metrics.total)}",

@@ -1,0 +1,235 @@
+"""Run one bag through the whole graph and record what it did (issue 7): ``run_bag`` -> RunRecord.
+
+``launch/experiment.launch`` (reactive.launch plus the experiments' overrides) is started as a
+subprocess on a private ROS master (a free port of its own), so runs never see each other or a
+user's master. This process records /event, /state, the controller's commands, the targets,
+the gripper TCP (forward kinematics of /joint_states, the motion library's PandaRobot) and
+/handover_timing with rospy, in sim (= bag) time. The player is required in reactive.launch, so
+the launch exits when the bag has played; a wall-clock timeout catches a graph that hangs. The
+ground truth is read from the bag file afterwards.
+
+rospy allows one init_node per process (PLATFORM.md): call ``run_bag`` once per process. The
+experiments runner starts ``python -m handover.ros.run`` for every run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import socket
+import subprocess
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import rosbag
+import rosgraph
+import rospy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+from trajectory_msgs.msg import JointTrajectory
+
+from handover import config as config_mod
+from handover.config import Config
+from handover.evaluation.record import RunMeta, RunRecord
+from handover.motion.robot import ARM_JOINTS, PandaRobot
+from handover.msg import PoseStampedTyped
+from handover.ros.convert import msg_to_trajectory
+from handover.ros.make_scene_bag import GROUND_TRUTH
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("localhost", 0))
+        return s.getsockname()[1]
+
+
+def bag_facts(bag: Path) -> tuple[str, str, str]:
+    """(trajectory, object, scene profile) from make_scene_bag's name ``N_marker_rest15_s1.bag``."""
+    parts = bag.stem.split("_")
+    return (parts[0], parts[1], parts[2]) if len(parts) == 4 else ("?", "?", "?")
+
+
+def read_truth(bag: Path) -> tuple[list[list], float, float]:
+    """The /ground_truth rows ``[t, mark, resting, ox, oy, oz]`` and the bag's first and last time."""
+    rows = []
+    with rosbag.Bag(str(bag)) as b:
+        start, end = b.get_start_time(), b.get_end_time()
+        for _, msg, t in b.read_messages(topics=[GROUND_TRUTH]):
+            gt = json.loads(msg.data)
+            rows.append([t.to_sec(), gt["mark"], gt["resting"], *gt["object"]["position"]])
+    return rows, start, end
+
+
+class Recorder:
+    """The subscribers; every callback appends to the record under one lock."""
+
+    def __init__(self, config: Config, record: RunRecord):
+        self.record = record
+        self.lock = threading.Lock()
+        self.robot = PandaRobot(config.motion)
+        self.tcp_period = config.evaluation.tcp_period
+        self.last_tcp = -float("inf")
+        rospy.Subscriber("/event", String, self.on_event, queue_size=100)
+        rospy.Subscriber("/state", String, self.on_state, queue_size=100)
+        rospy.Subscriber("/handover_timing", String, self.on_timing, queue_size=100)
+        rospy.Subscriber(config.motion.command_topic, JointTrajectory, self.on_command, queue_size=20)
+        rospy.Subscriber("/pose_target_typed", PoseStampedTyped, self.on_target, queue_size=20)
+        rospy.Subscriber("/joint_states", JointState, self.on_joints, queue_size=50)
+
+    def on_event(self, msg: String) -> None:
+        with self.lock:
+            self.record.events.append([rospy.get_time(), msg.data])
+
+    def on_state(self, msg: String) -> None:
+        with self.lock:
+            self.record.states.append([rospy.get_time(), msg.data])
+
+    def on_timing(self, msg: String) -> None:
+        try:
+            figure = json.loads(msg.data)
+        except json.JSONDecodeError:
+            rospy.logwarn_throttle(5.0, "run: /handover_timing message is not JSON: ignored")
+            return
+        with self.lock:
+            self.record.timing.append({"t": rospy.get_time(), **figure})
+
+    def on_command(self, msg: JointTrajectory) -> None:
+        now, wall = rospy.get_time(), time.monotonic()
+        try:
+            traj = msg_to_trajectory(msg, ARM_JOINTS)
+        except ValueError as err:
+            rospy.logwarn_throttle(5.0, f"run: malformed trajectory command not recorded: {err}")
+            return
+        if traj is None:
+            row = [now, wall, 0, 0.0, None, None, None]
+        else:
+            with self.lock:
+                goal = self.robot.tcp(traj.positions[-1])[:3, 3]
+            row = [now, wall, len(traj.times), float(traj.times[-1]), *map(float, goal)]
+        with self.lock:
+            self.record.commands.append(row)
+
+    def on_target(self, msg: PoseStampedTyped) -> None:
+        p = msg.posestamped.pose.position
+        with self.lock:
+            self.record.targets.append([rospy.get_time(), time.monotonic(), p.x, p.y, p.z])
+
+    def on_joints(self, msg: JointState) -> None:
+        now = rospy.get_time()
+        if now - self.last_tcp < self.tcp_period:
+            return
+        index = {name: i for i, name in enumerate(msg.name)}
+        if not all(n in index for n in ARM_JOINTS) or len(msg.position) < len(msg.name):
+            return  # a gripper-only or malformed message
+        with self.lock:
+            self.last_tcp = now
+            tcp = self.robot.tcp(np.array([msg.position[index[n]] for n in ARM_JOINTS]))[:3, 3]
+            self.record.tcp.append([now, *map(float, tcp)])
+
+
+def _wait_for_master_param(name: str, timeout: float, launch: subprocess.Popen) -> None:
+    """rospy reads /use_sim_time once, in init_node: the launch must have set it first."""
+    master = rosgraph.Master("/handover_run")
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and launch.poll() is None:
+        try:
+            if master.hasParam(name):
+                return
+        except OSError:
+            pass  # the master is not up yet
+        time.sleep(0.2)
+    raise RuntimeError(f"the graph did not come up within {timeout} s (roslaunch exit code {launch.poll()})")
+
+
+def run_bag(
+    bag: str | Path,
+    strategy: str = "reactive",
+    occlusion: bool = False,
+    mode: str = "grasp",
+    profile: str = "thesis",
+    rate: float = 1.0,
+    reactive_thr: float | None = None,
+    config: Config | None = None,
+    log: str | Path | None = None,
+) -> RunRecord:
+    """Play ``bag`` through experiment.launch and return what the graph did (once per process)."""
+    cfg = config or config_mod.load()
+    ev = cfg.evaluation
+    bag = Path(bag).resolve()
+    trajectory, obj, scene = bag_facts(bag)
+    with rosbag.Bag(str(bag)) as b:
+        bag_start, bag_end = b.get_start_time(), b.get_end_time()
+    record = RunRecord(RunMeta(bag=bag.name, trajectory=trajectory, obj=obj, scene=scene, strategy=strategy,
+                               occlusion=occlusion, predict=False, mode=mode, profile=profile, rate=rate,
+                               reactive_thr=reactive_thr, bag_start=bag_start, bag_end=bag_end))
+    port = _free_port()
+    os.environ["ROS_MASTER_URI"] = f"http://localhost:{port}"
+    args = [f"bag:={bag}", f"strategy:={strategy}", f"occlusion:={str(occlusion).lower()}", f"mode:={mode}",
+            f"profile:={profile}", f"rate:={rate}"]
+    if reactive_thr is not None:
+        args.append(f"reactive_thr:={reactive_thr}")
+    out = open(log, "w") if log else subprocess.DEVNULL  # noqa: SIM115 (closed below)
+    began = time.monotonic()
+    launch = subprocess.Popen(["roslaunch", "-p", str(port), "handover", "experiment.launch", *args],
+                              stdout=out, stderr=subprocess.STDOUT, start_new_session=True)
+    try:
+        _wait_for_master_param("/use_sim_time", ev.startup_timeout, launch)
+        rospy.init_node("handover_run", anonymous=True, disable_signals=True)
+        recorder = Recorder(cfg, record)
+        limit = ev.startup_timeout + ev.run_timeout_factor * (bag_end - bag_start) / rate
+        record.meta.ended = "timeout"
+        while time.monotonic() - began < limit:
+            if launch.poll() is not None:
+                record.meta.ended = "bag_end" if rospy.get_time() >= bag_end - ev.end_margin else "launch_exited"
+                break
+            if rospy.get_time() > bag_end + ev.end_margin:
+                record.meta.ended = "bag_end"
+                break
+            time.sleep(0.1)
+    finally:
+        _stop(launch, ev.shutdown_timeout)
+        if log:
+            out.close()
+    rospy.signal_shutdown("run over")
+    with recorder.lock:
+        record.meta.wall_seconds = time.monotonic() - began
+        record.meta.load = os.getloadavg()[0]
+    record.truth, _, _ = read_truth(bag)
+    return record
+
+
+def _stop(launch: subprocess.Popen, timeout: float) -> None:
+    """SIGINT the launch (roslaunch then stops its nodes), SIGKILL its process group if it hangs."""
+    if launch.poll() is None:
+        launch.send_signal(signal.SIGINT)
+    try:
+        launch.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        os.killpg(launch.pid, signal.SIGKILL)
+        launch.wait()
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m handover.ros.run BAG -o RECORD.json [...]``: one run, one record."""
+    p = argparse.ArgumentParser(prog="handover.ros.run", description=main.__doc__)
+    p.add_argument("bag", type=Path)
+    p.add_argument("-o", "--output", type=Path, required=True)
+    p.add_argument("--strategy", choices=("reactive", "baseline"), default="reactive")
+    p.add_argument("--occlusion", action="store_true")
+    p.add_argument("--mode", choices=("grasp", "keep_reaching"), default="grasp")
+    p.add_argument("--profile", choices=("fast", "thesis"), default="thesis")
+    p.add_argument("--rate", type=float, default=1.0)
+    p.add_argument("--reactive-thr", type=float)
+    p.add_argument("--log", type=Path, help="roslaunch's output goes here")
+    a = p.parse_args(argv)
+    record = run_bag(a.bag, a.strategy, a.occlusion, a.mode, a.profile, a.rate, a.reactive_thr, log=a.log)
+    record.save(a.output)
+    return 0 if record.meta.ended == "bag_end" else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
