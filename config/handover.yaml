@@ -251,7 +251,7 @@ faults:                     # fault injection for tests only (fault_filter node,
   burst_hold: 0.5           # [s] burst: frames held back this long, then sent at once
   reorder_window: 4         # [frames] reorder: frames shuffled within windows of this many
   seed: 8                   # [-] random seed of the reordering and of the planner failures
-  hand_margin: 0.02         # [m] pixels this much nearer than the desk plane are the hand (and object) region
+  hand_margin: 0.02         # [m] pixels this much nearer than the desk plane (at 1 m; x distance^2 beyond) are the hand (and object) region
   hand_dilate: 7            # [px] the hand region grown by this (MediaPipe must not see a hand's outline)
   saturated_depth: 65.535   # [m] depth_saturated: the value written over the hand (16UC1 65535 mm)
   wrong_colour_encoding: yuv422  # [encoding] encoding: label the colour image with this

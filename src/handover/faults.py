@@ -80,6 +80,8 @@ class FaultInjector:
 
     def push(self, frame: Frame) -> list[Frame]:
         """The frames to send, in order, after ``frame`` arrived."""
+        if not self.active:
+            return [frame]
         if not self.cfg.onset_state:
             self.begin(frame.stamp)
         if not self.on(frame.stamp):
@@ -149,10 +151,15 @@ class FaultInjector:
         return (1.0 / np.maximum(inverse, 1e-6)).astype(np.float32)
 
     def hand_region(self, depth: np.ndarray) -> np.ndarray:
-        """Pixels that stand at least ``hand_margin`` above the desk (hand and object), grown."""
-        near = np.isfinite(depth) & (depth > 0) & (depth < self.desk_depth(depth) - self.cfg.hand_margin)
+        """Pixels that stand ``hand_margin`` above the desk (hand and object), grown by
+        ``hand_dilate``. The margin grows with the desk's distance squared, as depth noise does,
+        and an opening drops the speckles that are left."""
+        desk = self.desk_depth(depth)
+        clean = np.nan_to_num(depth, nan=0.0, posinf=0.0)
+        near = (clean > 0) & (clean < desk - self.cfg.hand_margin * np.maximum(1.0, desk * desk))
+        near = cv2.morphologyEx(near.astype(np.uint8), cv2.MORPH_OPEN, np.ones((5, 5), np.uint8))
         size = 2 * self.cfg.hand_dilate + 1
-        return cv2.dilate(near.astype(np.uint8), np.ones((size, size), np.uint8)).astype(bool)
+        return cv2.dilate(near, np.ones((size, size), np.uint8)).astype(bool)
 
     def _second_hand(self, f: Frame, mask: np.ndarray) -> None:
         """Paste the hand region (photo and depth) ``second_hand_offset`` pixels away."""
