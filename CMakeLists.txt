@@ -18,6 +18,7 @@ catkin_install_python(
     nodes/bench_planning
     nodes/bounding_box_compute
     nodes/demo
+    nodes/experiments
     nodes/fsm
     nodes/make_scene_bag
     nodes/mediapipe

@@ -18,8 +18,20 @@ LIFT = 0.06
 
 
 def _meta(**kw) -> RunMeta:
-    base = dict(bag="x.bag", trajectory="N", obj="ball", scene="rest15", strategy="reactive", occlusion=False,
-                predict=False, mode="keep_reaching", profile="thesis", rate=1.0, bag_start=0.0, bag_end=30.0)
+    base = dict(
+        bag="x.bag",
+        trajectory="N",
+        obj="ball",
+        scene="rest15",
+        strategy="reactive",
+        occlusion=False,
+        predict=False,
+        mode="keep_reaching",
+        profile="thesis",
+        rate=1.0,
+        bag_start=0.0,
+        bag_end=30.0,
+    )
     return RunMeta(**{**base, **kw})
 
 
@@ -119,8 +131,15 @@ def test_reaction_latency_from_the_hand_leaving_to_the_first_trajectory():
 
 
 def test_pose_computation_and_total_times_come_from_the_events():
-    events = [[0.5, "start"], [1.0, "hand_seen"], [2.0, "object_seen"], [2.25, "motion_started"],
-              [9.0, "target_reached"], [12.0, "end"], [12.1, "bogus"]]
+    events = [
+        [0.5, "start"],
+        [1.0, "hand_seen"],
+        [2.0, "object_seen"],
+        [2.25, "motion_started"],
+        [9.0, "target_reached"],
+        [12.0, "end"],
+        [12.1, "bogus"],
+    ]
     m = evaluate(_record(events=events, meta={"mode": "grasp"}), EV)
     assert m.pose_computation == pytest.approx([0.25])
     assert m.total == pytest.approx([11.0])
@@ -141,8 +160,12 @@ def test_empty_record_gives_no_figures():
 
 
 def test_json_round_trip(tmp_path):
-    record = _record(tcp=[_above(A, 5.0)], events=[[1.0, "hand_seen"]], commands=[_command(1.0, A)],
-                     timing=[{"t": 3.0, "figure": "total", "seconds": 2.0}])
+    record = _record(
+        tcp=[_above(A, 5.0)],
+        events=[[1.0, "hand_seen"]],
+        commands=[_command(1.0, A)],
+        timing=[{"t": 3.0, "figure": "total", "seconds": 2.0}],
+    )
     path = tmp_path / "runs" / "r.json"
     record.save(path)
     assert RunRecord.load(path) == record
@@ -150,8 +173,11 @@ def test_json_round_trip(tmp_path):
 
 
 def test_summary_and_plot(tmp_path):
-    record = _record(tcp=[_above(A, 5.0)], commands=[_command(1.0, A), _command(11.0, D)],
-                     states=[[0.0, "IDLE"], [0.5, "IDLE"], [1.0, "TRACKING"], [1.1, "MOVING"]])
+    record = _record(
+        tcp=[_above(A, 5.0)],
+        commands=[_command(1.0, A), _command(11.0, D)],
+        states=[[0.0, "IDLE"], [0.5, "IDLE"], [1.0, "TRACKING"], [1.1, "MOVING"]],
+    )
     text = summarise(record, EV)
     assert "IDLE -> TRACKING -> MOVING" in text
     assert "observed 2/2, reached 1/2" in text

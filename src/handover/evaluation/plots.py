@@ -38,10 +38,17 @@ def plot_run(record: RunRecord, path: str | Path, config: Config) -> None:
     metrics = evaluate(record, config.evaluation)
     fig = Figure(figsize=(5.2, 4.6))
     ax = fig.subplots()
-    ax.plot([r[4] for r in record.truth], [r[3] for r in record.truth], "-", color="tab:blue", lw=1.2,
-            label="object (ground truth)")
-    ax.plot([r[2] for r in record.tcp], [r[1] for r in record.tcp], "-", color="tab:orange", lw=1.0,
-            label="gripper TCP")
+    ax.plot(
+        [r[4] for r in record.truth],
+        [r[3] for r in record.truth],
+        "-",
+        color="tab:blue",
+        lw=1.2,
+        label="object (ground truth)",
+    )
+    ax.plot(
+        [r[2] for r in record.tcp], [r[1] for r in record.tcp], "-", color="tab:orange", lw=1.0, label="gripper TCP"
+    )
     grasp = m.mode == "grasp"
     for v in metrics.visits:
         ok = v.observed if grasp else v.reached
@@ -52,18 +59,67 @@ def plot_run(record: RunRecord, path: str | Path, config: Config) -> None:
         points = [_tcp_at(record, t) for t, name in record.events if parse_event(name) is event]
         points = [p for p in points if p is not None]
         if points:
-            ax.plot([p[1] for p in points], [p[0] for p in points], marker, color="k", ms=6, ls="none",
-                    label=label)
+            ax.plot([p[1] for p in points], [p[0] for p in points], marker, color="k", ms=6, ls="none", label=label)
     ax.set_xlabel("y in panda_link0 [m]")
     ax.set_ylabel("x in panda_link0 [m]")
     ax.invert_xaxis()  # seen from above with the robot at the bottom: +y to the left
     ax.set_aspect("equal", adjustable="datalim")
     what = "observed" if grasp else "reached"
     count = metrics.observed if grasp else metrics.reached
-    ax.set_title(f"{m.trajectory}-{m.obj} {m.scene} {m.strategy}{' occluded' if m.occlusion else ''}: "
-                 f"{count}/{len(metrics.visits)} {what}", fontsize=9)
+    ax.set_title(
+        f"{m.trajectory}-{m.obj} {m.scene} {m.strategy}{' occluded' if m.occlusion else ''}: "
+        f"{count}/{len(metrics.visits)} {what}",
+        fontsize=9,
+    )
     ax.legend(fontsize=7, loc="best")
     ax.grid(alpha=0.3)
+    fig.tight_layout()
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=config.evaluation.plot_dpi)
+
+
+def plot_cells(cells: list[dict], path: str | Path, config: Config) -> None:
+    """Per experiment, poses reached (observed for exp1) by strategy and occlusion, out of the total."""
+    cells = [c for c in cells if c["exp"] != "sweep"]
+    exps = sorted({c["exp"] for c in cells})
+    fig = Figure(figsize=(2.2 + 1.8 * len(exps), 3.4))
+    ax = fig.subplots()
+    variants = [("reactive", False), ("baseline", False), ("reactive", True), ("baseline", True)]
+    colours = {"reactive": "tab:green", "baseline": "tab:red"}
+    width = 0.2
+    for k, (strategy, occluded) in enumerate(variants):
+        for i, exp in enumerate(exps):
+            cell = next(
+                (c for c in cells if (c["exp"], c["strategy"], c["occluded"]) == (exp, strategy, occluded)), None
+            )
+            if cell is None:
+                continue
+            x = i + (k - 1.5) * width
+            share = cell["reached"] / cell["total"] if cell["total"] else 0.0
+            ax.bar(
+                x,
+                share,
+                width,
+                color=colours[strategy],
+                alpha=0.5 if occluded else 1.0,
+                hatch="//" if occluded else None,
+                edgecolor="k",
+                lw=0.5,
+            )
+            ax.text(x, share + 0.02, f"{cell['reached']}/{cell['total']}", ha="center", fontsize=6, rotation=90)
+    for strategy, occluded in variants:
+        ax.bar(
+            0,
+            0,
+            color=colours[strategy],
+            alpha=0.5 if occluded else 1.0,
+            hatch="//" if occluded else None,
+            label=f"{strategy}{' occluded' if occluded else ''}",
+        )
+    ax.set_xticks(range(len(exps)), exps)
+    ax.set_ylim(0, 1.25)
+    ax.set_ylabel("share of poses reached (exp1: observed)")
+    ax.legend(fontsize=6, ncol=2, loc="upper center")
     fig.tight_layout()
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=config.evaluation.plot_dpi)

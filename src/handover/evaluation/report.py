@@ -2,11 +2,16 @@
 
 from __future__ import annotations
 
+import datetime
 import statistics
+from pathlib import Path
 
-from handover.config import EvaluationConfig
+from handover.config import Config, EvaluationConfig
+from handover.evaluation import metrics as metrics_mod
+from handover.evaluation import thesis
 from handover.evaluation.metrics import RunMetrics, evaluate, mean
 from handover.evaluation.record import RunRecord
+from handover.scene import OBJECTS, TRAJECTORIES
 
 
 def _seconds(values: list[float]) -> str:
@@ -56,3 +61,197 @@ def summarise(record: RunRecord, cfg: EvaluationConfig) -> str:
         f"{len(record.targets)} targets, {len(record.tcp)} TCP samples, {len(record.truth)} truth frames",
     ]
     return "\n".join(lines)
+
+
+def _fmt(value: float | None, digits: int = 3) -> str:
+    return "-" if value is None else f"{value:.{digits}f}"
+
+
+def _bags(cells: list[dict]) -> list[str]:
+    """Bags in the thesis's row order (N, Z, C x marker, jenga, ball) that some cell ran."""
+    ran = {r["bag"] for c in cells for r in c["per_run"]}
+    return [b for b in (f"{t}-{o}" for t in TRAJECTORIES for o in OBJECTS) if b in ran]
+
+
+def _row(cell: dict | None, bag: str) -> dict | None:
+    return None if cell is None else next((r for r in cell["per_run"] if r["bag"] == bag), None)
+
+
+def _experiment_section(exp: str, occluded: bool, cells: list[dict]) -> list[str]:
+    pick = {c["strategy"]: c for c in cells if (c["exp"], c["occluded"]) == (exp, occluded)}
+    if not pick:
+        return []
+    proposed, baseline = pick.get("reactive"), pick.get("baseline")
+    counts = next(iter(pick.values()))["counts"]
+    miss = "not observed" if counts == "observed" else "missed"
+    tables = thesis.EXPERIMENT_TABLES[(exp, occluded)]
+    bags = _bags(list(pick.values()))
+    title = f"### {exp}{', with occlusion' if occluded else ', no occlusion'}"
+    out = [title, ""]
+    figures = [
+        ("pose computation time [s]", "pose_computation", tables[0]),
+        ("planning time [s]", "planning", tables[1]),
+        ("total time [s]", "total", tables[2]),
+        ("reaction latency [s]", "reaction", None),
+        (f"{miss} positions (of 4)", "missed", tables[3]),
+    ]
+    for caption, key, table in figures:
+        ref = thesis.TABLES.get(table or "", {})
+        out += [
+            f"{caption}" + (f" (thesis table {table} beside ours)" if ref else " (no thesis figure)"),
+            "",
+            "| Trajectory | Object | proposed | baseline | thesis proposed | thesis baseline |",
+            "|---|---|---|---|---|---|",
+        ]
+        sums: list[list[float]] = [[], [], [], []]
+        for bag in bags:
+            ours = []
+            for cell in (proposed, baseline):
+                row = _row(cell, bag)
+                value = None if row is None else (len(row["missed_positions"]) if key == "missed" else row[key])
+                ours.append(value)
+            theirs = list(ref.get(bag, (None, None)))
+            for k, v in enumerate(ours + theirs):
+                if v is not None:
+                    sums[k].append(v)
+            digits = 0 if key == "missed" else 3
+            traj, obj = bag.split("-")
+            out.append(f"| {traj} | {obj} | " + " | ".join(_fmt(v, digits) for v in ours + theirs) + " |")
+        if key == "missed":
+            out.append(
+                "| total | | "
+                + " | ".join(f"{sum(s):.0f} of {4 * len(bags)}" if s else "-" for s in sums[:2])
+                + " | "
+                + " | ".join(f"{sum(s):.0f} of 36" if s else "-" for s in sums[2:])
+                + " |"
+            )
+        else:
+            out.append("| mean | | " + " | ".join(_fmt(statistics.fmean(s) if s else None) for s in sums) + " |")
+        out.append("")
+    out += [
+        f"positions {miss} (o = proposed, X = baseline; 1-4 in time order)",
+        "",
+        "| Position | " + " | ".join(bags) + " |",
+        "|---" * (len(bags) + 1) + "|",
+    ]
+    for position in range(1, 5):
+        marks = []
+        for bag in bags:
+            mark = "".join(
+                sym
+                for cell, sym in ((proposed, "o"), (baseline, "X"))
+                if (row := _row(cell, bag)) is not None and position in row["missed_positions"]
+            )
+            marks.append(mark)
+        out.append(f"| {position} | " + " | ".join(marks) + " |")
+    return [*out, ""]
+
+
+def _sweep_section(cells: list[dict]) -> list[str]:
+    sweep = {c["reactive_thr"]: c for c in cells if c["exp"] == "sweep"}
+    if not sweep:
+        return []
+    thresholds = sorted(sweep)
+    bags = _bags(list(sweep.values()))
+    out = ["## Threshold sweep (thesis 3.6, tables 3.1-3.3): reactive strategy, fluid bags, no occlusion", ""]
+    for table, key in zip(thesis.SWEEP_TABLES, ("pose_computation", "planning", "total"), strict=True):
+        ref = thesis.TABLES[table]
+        head = " | ".join(f"{t * 100:g} cm" for t in thresholds)
+        theirs = " | ".join(f"thesis {t * 100:g} cm" for t in thesis.SWEEP_THRESHOLDS)
+        out += [
+            f"{thesis.CAPTIONS[table]}: ours, then thesis table {table}",
+            "",
+            f"| Trajectory | Object | {head} | {theirs} |",
+            "|---" * (2 + len(thresholds) + len(thesis.SWEEP_THRESHOLDS)) + "|",
+        ]
+        for bag in bags:
+            ours = [_row(sweep[t], bag) for t in thresholds]
+            traj, obj = bag.split("-")
+            out.append(
+                f"| {traj} | {obj} | "
+                + " | ".join(_fmt(None if r is None else r[key]) for r in ours)
+                + " | "
+                + " | ".join(_fmt(v) for v in ref.get(bag, ()))
+                + " |"
+            )
+        out.append("")
+    return out
+
+
+def write_report(path: Path, cells: list[dict], records: list, cfg: Config, command: str) -> None:
+    """experiments.md: the goal cells beside the thesis's, the definitions, the per-bag tables, the plots."""
+    metas = [r.meta for _, r in records]
+    rates = sorted({m.rate for m in metas})
+    profiles = sorted({m.profile for m in metas})
+    loads = [m.load for m in metas]
+    played = [m.bag_end - m.bag_start for m in metas]
+    walls = [m.wall_seconds for m in metas]
+    lines = [
+        "# Thesis experiments: results",
+        "",
+        f"Made by `rosrun handover experiments {command}` on {datetime.date.today().isoformat()}: "
+        f"{len(records)} runs, playback rate {', '.join(f'{r:g}' for r in rates)}, velocity profile "
+        f"{', '.join(profiles)}, hand-motion prediction off. Runs play in real time against a 2-core machine "
+        f"shared with other work: 1-minute load average at the end of a run {min(loads):.1f}-{max(loads):.1f} "
+        f"(median {statistics.median(loads):.1f}).",
+        f"A run took {statistics.fmean(walls):.0f} s of wall time on average for {statistics.fmean(played):.0f} s "
+        f"of bag (start-up, playback, shutdown); runs that did not end with the bag: "
+        f"{sum(m.ended != 'bag_end' for m in metas)}.",
+        "",
+        "## Poses reached (exp1: observed) out of the poses visited, beside the thesis (SPEC 9)",
+        "",
+        "| experiment | occlusion | proposed (ours) | baseline (ours) | thesis proposed | thesis baseline | "
+        "pose comp. [s] ours | planning [s] ours | total [s] ours | reaction [s] ours |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for (exp, occluded), (t_prop, t_base) in thesis.TOTALS.items():
+        pick = {c["strategy"]: c for c in cells if (c["exp"], c["occluded"]) == (exp, occluded)}
+        if not pick:
+            continue
+        ours = [f"{pick[s]['reached']}/{pick[s]['total']}" if s in pick else "-" for s in ("reactive", "baseline")]
+        times = [
+            " / ".join(_fmt(pick[s][k]) for s in ("reactive", "baseline") if s in pick)
+            for k in ("pose_computation", "planning", "total_time", "reaction")
+        ]
+        lines.append(
+            f"| {exp} | {'yes' if occluded else 'no'} | {ours[0]} | {ours[1]} | {t_prop}/36 | {t_base}/36 | "
+            + " | ".join(times)
+            + " |"
+        )
+    lines += [
+        "",
+        "Timing columns: proposed / baseline means over every figure of every run of the cell.",
+        "",
+        "## Definitions (handover.evaluation.metrics, fixed)",
+        "",
+        metrics_mod.__doc__.strip(),
+        "",
+        "Tolerances: "
+        + ", ".join(
+            f"{k} = {getattr(cfg.evaluation, k)}" for k in ("reach_xy", "reach_z_max", "observe_xy", "planning_window")
+        )
+        + " (config "
+        "`evaluation`). Experiments: "
+        + ", ".join(
+            f"{e} = {getattr(cfg.evaluation.experiments, e).scene} bags in "
+            f"{getattr(cfg.evaluation.experiments, e).mode} mode"
+            for e in ("exp1", "exp2", "exp3")
+        )
+        + ".",
+        "",
+        "## Per bag, in the thesis's table shape",
+        "",
+    ]
+    for exp, occluded in thesis.TOTALS:
+        lines += _experiment_section(exp, occluded, cells)
+    lines += _sweep_section(cells)
+    plots = sorted(p.name for p in (path.parent / "plots").glob("*.png"))
+    lines += [
+        "## Plots",
+        "",
+        "Per run: top-down paths of the object (ground truth) and of the gripper TCP, the marks "
+        "(green: reached or, in exp1, observed; red: not) and the events where the gripper was.",
+        "",
+    ]
+    lines += [f"![{p}](plots/{p})" for p in plots]
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")

@@ -163,19 +163,43 @@ def run_bag(
     trajectory, obj, scene = bag_facts(bag)
     with rosbag.Bag(str(bag)) as b:
         bag_start, bag_end = b.get_start_time(), b.get_end_time()
-    record = RunRecord(RunMeta(bag=bag.name, trajectory=trajectory, obj=obj, scene=scene, strategy=strategy,
-                               occlusion=occlusion, predict=False, mode=mode, profile=profile, rate=rate,
-                               reactive_thr=reactive_thr, bag_start=bag_start, bag_end=bag_end))
+    record = RunRecord(
+        RunMeta(
+            bag=bag.name,
+            trajectory=trajectory,
+            obj=obj,
+            scene=scene,
+            strategy=strategy,
+            occlusion=occlusion,
+            predict=False,
+            mode=mode,
+            profile=profile,
+            rate=rate,
+            reactive_thr=reactive_thr,
+            bag_start=bag_start,
+            bag_end=bag_end,
+        )
+    )
     port = _free_port()
     os.environ["ROS_MASTER_URI"] = f"http://localhost:{port}"
-    args = [f"bag:={bag}", f"strategy:={strategy}", f"occlusion:={str(occlusion).lower()}", f"mode:={mode}",
-            f"profile:={profile}", f"rate:={rate}"]
+    args = [
+        f"bag:={bag}",
+        f"strategy:={strategy}",
+        f"occlusion:={str(occlusion).lower()}",
+        f"mode:={mode}",
+        f"profile:={profile}",
+        f"rate:={rate}",
+    ]
     if reactive_thr is not None:
         args.append(f"reactive_thr:={reactive_thr}")
     out = open(log, "w") if log else subprocess.DEVNULL  # noqa: SIM115 (closed below)
     began = time.monotonic()
-    launch = subprocess.Popen(["roslaunch", "-p", str(port), "handover", "experiment.launch", *args],
-                              stdout=out, stderr=subprocess.STDOUT, start_new_session=True)
+    launch = subprocess.Popen(
+        ["roslaunch", "-p", str(port), "handover", "experiment.launch", *args],
+        stdout=out,
+        stderr=subprocess.STDOUT,
+        start_new_session=True,
+    )
     try:
         _wait_for_master_param("/use_sim_time", ev.startup_timeout, launch)
         rospy.init_node("handover_run", anonymous=True, disable_signals=True)

@@ -1,0 +1,276 @@
+"""``rosrun handover experiments``: the threshold sweep (thesis 3.6) and experiments 1-3 (4.2) as one command.
+
+For every combination asked for, it makes the bag if it is missing (``make_scene_bag``, cached
+under ``evaluation.bag_dir``), runs it through the graph in a fresh process
+(``python -m handover.ros.run``, one rospy node per process), keeps one RunRecord per run under
+``evaluation.run_dir`` (runs already recorded are skipped, so a stopped suite resumes) and then
+writes ``experiments.json``, ``experiments.md`` and the plots under ``--out``. The runs
+themselves are the only part that needs ROS, and they are subprocesses: this module is ROS-free.
+
+Which bags and which FSM mode each experiment uses is in ``evaluation.experiments``:
+exp1 = fluid bags in grasp mode (the thesis measured total time to the grasp), exp2 = rest15
+and exp3 = rest10 in keep_reaching mode (4.2.2: "the event triggering the robot to grasp ...
+was disabled"); the sweep = fluid bags, reactive strategy, no occlusion, each reactive_thr of
+``evaluation.thresholds``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import itertools
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from handover import config as config_mod
+from handover.config import PACKAGE_ROOT, Config
+from handover.evaluation.metrics import RunMetrics, evaluate, mean
+from handover.evaluation.plots import plot_cells, plot_run
+from handover.evaluation.record import RunRecord
+from handover.evaluation.report import write_report
+from handover.scene import OBJECTS, TRAJECTORIES, HandPath
+
+EXPERIMENTS = ("sweep", "exp1", "exp2", "exp3")
+
+
+@dataclasses.dataclass(frozen=True)
+class RunSpec:
+    """One run of the suite: an experiment's bag with one variant of the graph."""
+
+    exp: str
+    trajectory: str
+    obj: str
+    scene: str
+    mode: str
+    strategy: str
+    occluded: bool
+    profile: str
+    rate: float
+    reactive_thr: float | None = None
+
+    @property
+    def name(self) -> str:
+        thr = "" if self.reactive_thr is None else f"_thr{self.reactive_thr * 100:g}cm"
+        occ = "occ" if self.occluded else "clear"
+        return f"{self.exp}_{self.trajectory}_{self.obj}_{self.strategy}_{occ}_{self.profile}{thr}_r{self.rate:g}"
+
+    def bag(self, bag_dir: Path, seed: int) -> Path:
+        return bag_dir / f"{self.trajectory}_{self.obj}_{self.scene}_s{seed}.bag"
+
+
+def _resolve(path: str | Path) -> Path:
+    path = Path(path)
+    return path if path.is_absolute() else PACKAGE_ROOT / path
+
+
+def plan(
+    cfg: Config,
+    exps: list[str],
+    occlusion: str,
+    strategy: str,
+    profile: str,
+    rate: float,
+    trajectories: tuple[str, ...] = TRAJECTORIES,
+    objects: tuple[str, ...] = OBJECTS,
+) -> list[RunSpec]:
+    """Every run asked for, in the order they are made: experiment, bag, variant."""
+    occ = {"no": (False,), "yes": (True,), "both": (False, True)}[occlusion]
+    strategies = {"both": ("reactive", "baseline")}.get(strategy, (strategy,))
+    runs = []
+    for exp in exps:
+        e = getattr(cfg.evaluation.experiments, exp)
+        for trajectory, obj in itertools.product(trajectories, objects):
+            if exp == "sweep":
+                runs += [
+                    RunSpec(exp, trajectory, obj, e.scene, e.mode, "reactive", False, profile, rate, thr)
+                    for thr in cfg.evaluation.thresholds
+                ]
+                continue
+            runs += [
+                RunSpec(exp, trajectory, obj, e.scene, e.mode, s, o, profile, rate)
+                for o, s in itertools.product(occ, strategies)
+            ]
+    return runs
+
+
+def _make_bag(spec: RunSpec, path: Path, seed: int) -> None:
+    if path.exists():
+        return
+    print(f"experiments: making {path.name}", flush=True)
+    subprocess.run(
+        [
+            "rosrun",
+            "handover",
+            "make_scene_bag",
+            "--trajectory",
+            spec.trajectory,
+            "--object",
+            spec.obj,
+            "--profile",
+            spec.scene,
+            "--seed",
+            str(seed),
+            "-o",
+            str(path),
+        ],
+        check=True,
+    )
+
+
+def _run(spec: RunSpec, bag: Path, record: Path, timeout: float) -> int:
+    cmd = [
+        sys.executable,
+        "-m",
+        "handover.ros.run",
+        str(bag),
+        "-o",
+        str(record),
+        "--strategy",
+        spec.strategy,
+        "--mode",
+        spec.mode,
+        "--profile",
+        spec.profile,
+        "--rate",
+        str(spec.rate),
+        "--log",
+        str(record.with_suffix(".log")),
+    ]
+    if spec.occluded:
+        cmd.append("--occlusion")
+    if spec.reactive_thr is not None:
+        cmd += ["--reactive-thr", str(spec.reactive_thr)]
+    try:
+        return subprocess.run(cmd, timeout=timeout).returncode
+    except subprocess.TimeoutExpired:
+        return -1
+
+
+def run_all(cfg: Config, runs: list[RunSpec], bag_dir: Path, run_dir: Path, limit: int | None) -> None:
+    """Make and run what is not recorded yet (at most ``limit`` runs), printing progress."""
+    ev = cfg.evaluation
+    todo = [r for r in runs if not (run_dir / f"{r.name}.json").exists()]
+    if limit is not None:
+        todo = todo[:limit]
+    print(
+        f"experiments: {len(runs)} runs asked for, {len(runs) - len(todo)} already recorded... {len(todo)} to run",
+        flush=True,
+    )
+    run_dir.mkdir(parents=True, exist_ok=True)
+    began = time.monotonic()
+    for k, spec in enumerate(todo, 1):
+        bag = spec.bag(bag_dir, ev.bag_seed)
+        _make_bag(spec, bag, ev.bag_seed)
+        started = time.monotonic()
+        playing = HandPath(cfg.scene, spec.trajectory, spec.scene).duration / spec.rate
+        timeout = 2 * ev.startup_timeout + ev.run_timeout_factor * playing  # backstop to run_bag's own
+        code = _run(spec, bag, run_dir / f"{spec.name}.json", timeout)
+        took = time.monotonic() - started
+        left = (time.monotonic() - began) / k * (len(todo) - k)
+        status = "ok" if code == 0 else f"FAILED (exit {code}; see {spec.name}.log)"
+        print(
+            f"experiments: [{k}/{len(todo)}] {spec.name}: {status} in {took:.0f} s, about {left / 60:.0f} min left",
+            flush=True,
+        )
+
+
+def cells(cfg: Config, records: list[tuple[RunSpec, RunRecord]]) -> list[dict]:
+    """One cell per (experiment, occlusion, strategy, profile, threshold): counts and timing figures."""
+    groups: dict[tuple, list[tuple[RunSpec, RunMetrics]]] = {}
+    for spec, record in records:
+        groups.setdefault((spec.exp, spec.occluded, spec.strategy, spec.profile, spec.reactive_thr), []).append(
+            (spec, evaluate(record, cfg.evaluation))
+        )
+    out = []
+    for (exp, occluded, strategy, profile, thr), runs in groups.items():
+        grasp = getattr(cfg.evaluation.experiments, exp).mode == "grasp"
+        score = [m.observed if grasp else m.reached for _, m in runs]
+        per_run = [
+            {
+                "bag": f"{s.trajectory}-{s.obj}",
+                "reached": n,
+                "visits": len(m.visits),
+                "missed_positions": [v.visit.index for v in m.visits if not (v.observed if grasp else v.reached)],
+                "reached_events": m.reached_events,
+                "pose_computation": mean(m.pose_computation),
+                "planning": mean(m.planning),
+                "total": mean(m.total),
+                "reaction": mean(m.reactions),
+            }
+            for (s, m), n in zip(runs, score, strict=True)
+        ]
+        metrics = [m for _, m in runs]
+        out.append(
+            {
+                "exp": exp,
+                "occluded": occluded,
+                "strategy": strategy,
+                "predict": False,
+                "profile": profile,
+                "reactive_thr": thr,
+                "counts": "observed" if grasp else "reached",
+                "reached": sum(score),
+                "total": sum(len(m.visits) for m in metrics),
+                "runs": len(runs),
+                "pose_computation": mean([x for m in metrics for x in m.pose_computation]),
+                "planning": mean([x for m in metrics for x in m.planning]),
+                "total_time": mean([x for m in metrics for x in m.total]),
+                "reaction": mean([x for m in metrics for x in m.reactions]),
+                "per_run": per_run,
+            }
+        )
+    return sorted(out, key=lambda c: (c["exp"], c["occluded"], c["strategy"] != "reactive", c["reactive_thr"] or 0))
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="experiments", description=__doc__.split("\n\n")[0])
+    p.add_argument(
+        "--exp",
+        nargs="+",
+        default=["1", "2", "3"],
+        help="experiments: 1 2 3 and/or sweep (threshold tuning, tables 3.1-3.3)",
+    )
+    p.add_argument("--occlusion", choices=("no", "yes", "both"), default="both")
+    p.add_argument("--strategy", choices=("reactive", "baseline", "both"), default="both")
+    p.add_argument("--profile", choices=("thesis", "fast"), default="thesis")
+    p.add_argument("--rate", type=float, default=1.0, help="bag playback rate (real time by default)")
+    p.add_argument("--trajectories", nargs="+", choices=TRAJECTORIES, default=list(TRAJECTORIES))
+    p.add_argument("--objects", nargs="+", choices=OBJECTS, default=list(OBJECTS))
+    p.add_argument("--bags", type=Path, help="bag folder (default: evaluation.bag_dir)")
+    p.add_argument("--runs", type=Path, help="run-record folder (default: evaluation.run_dir)")
+    p.add_argument("--limit", type=int, help="run at most this many new runs, then report")
+    p.add_argument("--report-only", action="store_true", help="write the report from the records there are")
+    p.add_argument("--out", type=Path, help="report folder (default: evaluation.results_dir)")
+    p.add_argument("--config", type=Path, help="parameter file (default: the package's)")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    a = _parser().parse_args(argv)
+    cfg = config_mod.load(a.config)
+    ev = cfg.evaluation
+    exps = [e if e == "sweep" else f"exp{e.removeprefix('exp')}" for e in a.exp]
+    if any(e not in EXPERIMENTS for e in exps):
+        _parser().error(f"--exp takes 1 2 3 sweep, not {a.exp}")
+    bag_dir, run_dir = _resolve(a.bags or ev.bag_dir), _resolve(a.runs or ev.run_dir)
+    out = _resolve(a.out or ev.results_dir)
+    runs = plan(cfg, exps, a.occlusion, a.strategy, a.profile, a.rate, tuple(a.trajectories), tuple(a.objects))
+    if not a.report_only:
+        run_all(cfg, runs, bag_dir, run_dir, a.limit)
+    records = [(s, RunRecord.load(run_dir / f"{s.name}.json")) for s in runs if (run_dir / f"{s.name}.json").exists()]
+    if not records:
+        print("experiments: no run recorded yet, no report", flush=True)
+        return 1
+    table = cells(cfg, records)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "experiments.json").write_text(json.dumps({"cells": table}, indent=1) + "\n", encoding="utf-8")
+    plots = out / "plots"
+    for spec, record in records:
+        plot_run(record, plots / f"{spec.name}.png", cfg)
+    plot_cells(table, plots / "marks_reached.png", cfg)
+    write_report(out / "experiments.md", table, records, cfg, " ".join(sys.argv[1:] if argv is None else argv))
+    print(f"experiments: {len(records)} runs in {out / 'experiments.json'}, {out / 'experiments.md'}", flush=True)
+    return 0
