@@ -26,6 +26,7 @@ class SimControllerNode:
         self.pub = rospy.Publisher("/joint_states", JointState, queue_size=10)
         rospy.Subscriber(cfg.command_topic, JointTrajectory, self.on_command, queue_size=5)
         rospy.Subscriber(cfg.gripper.topic, Float64, self.on_gripper, queue_size=5)
+        self.last_stamp = 0.0
         self.timer = rospy.Timer(rospy.Duration(1.0 / cfg.sim.rate), self.on_timer)
 
     def on_command(self, msg: JointTrajectory) -> None:
@@ -44,9 +45,12 @@ class SimControllerNode:
         self.controller.grip(msg.data, rospy.get_time())
 
     def on_timer(self, event: rospy.timer.TimerEvent) -> None:
-        # The scheduled time, not now: under /use_sim_time the clock moves in /clock steps, so
-        # two ticks could read the same now, and tf drops a repeated stamp.
-        now = event.current_expected.to_sec()
+        # Under /use_sim_time the clock moves in /clock steps (the launch plays at 250 Hz): a tick
+        # that sees no new time publishes nothing, since tf drops a repeated stamp anyway.
+        now = rospy.get_time()
+        if now <= self.last_stamp:
+            return
+        self.last_stamp = now
         q, v = self.controller.state(now)
         finger = self.controller.finger(now)
         msg = JointState()
