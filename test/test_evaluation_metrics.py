@@ -3,130 +3,81 @@
 from __future__ import annotations
 
 import pytest
+from evaluation_records import A, D, above, command, meta, record
 
 from handover import config
 from handover.evaluation.metrics import evaluate, planning_times, visits
 from handover.evaluation.plots import plot_run
-from handover.evaluation.record import RunMeta, RunRecord
+from handover.evaluation.record import RunRecord
 from handover.evaluation.report import summarise
 
 CFG = config.load()
 EV = CFG.evaluation
-A = (0.62, 0.20, 0.10)  # object centre on the palm at mark A / D (panda_link0)
-D = (0.74, 0.04, 0.10)
-LIFT = 0.06
-
-
-def _meta(**kw) -> RunMeta:
-    base = dict(
-        bag="x.bag",
-        trajectory="N",
-        obj="ball",
-        scene="rest15",
-        strategy="reactive",
-        occlusion=False,
-        predict=False,
-        mode="keep_reaching",
-        profile="thesis",
-        rate=1.0,
-        bag_start=0.0,
-        bag_end=30.0,
-    )
-    return RunMeta(**{**base, **kw})
-
-
-def _truth() -> list[list]:
-    """Hand at A for 0-10 s, moving 10-12 s, at D 12-30 s, a frame every 0.1 s."""
-    rows = []
-    for i in range(301):
-        t = i * 0.1
-        if t < 10.0:
-            rows.append([t, "A", True, *A])
-        elif t < 12.0:
-            s = (t - 10.0) / 2.0
-            rows.append([t, None, False, *(a + s * (d - a) for a, d in zip(A, D, strict=True))])
-        else:
-            rows.append([t, "D", True, *D])
-    return rows
-
-
-def _above(p, t, dx=0.0) -> list:
-    return [t, p[0] + dx, p[1], p[2] + LIFT]
-
-
-def _command(t, goal=None, points=50) -> list:
-    if goal is None:
-        return [t, t, 0, 0.0, None, None, None]
-    return [t, t, points, 3.0, goal[0], goal[1], goal[2] + LIFT]
-
-
-def _record(**kw) -> RunRecord:
-    return RunRecord(meta=_meta(**kw.pop("meta", {})), truth=_truth(), **kw)
 
 
 def test_visits_are_the_marks_in_time_order():
-    v = visits(_record())
+    v = visits(record())
     assert [(x.index, x.mark) for x in v] == [(1, "A"), (2, "D")]
     assert v[0].start == 0.0 and v[0].end == pytest.approx(9.9) and v[1].start == pytest.approx(12.0)
 
 
 def test_a_mark_visited_twice_is_two_visits_and_motion_before_the_first_is_no_visit():
     truth = [[0.0, None, False, *A], [0.1, "A", True, *A], [0.2, None, False, *A], [0.3, "A", True, *A]]
-    record = RunRecord(meta=_meta(), truth=truth)
-    assert [(x.index, x.mark, x.start) for x in visits(record)] == [(1, "A", 0.1), (2, "A", 0.3)]
+    rec = RunRecord(meta=meta(), truth=truth)
+    assert [(x.index, x.mark, x.start) for x in visits(rec)] == [(1, "A", 0.1), (2, "A", 0.3)]
 
 
 def test_reached_while_there_and_missed_when_late():
-    tcp = [_above(A, 5.0), _above(D, 31.0)]  # at A in time; at D only after the bag ended
-    m = evaluate(_record(tcp=tcp), EV)
+    tcp = [above(A, 5.0), above(D, 31.0)]  # at A in time; at D only after the bag ended
+    m = evaluate(record(tcp=tcp), EV)
     assert [v.reached for v in m.visits] == [True, False]
     assert m.reached == 1
 
 
 def test_reach_needs_the_tolerance_and_the_height_over_the_object():
-    off = evaluate(_record(tcp=[_above(A, 5.0, dx=EV.reach_xy + 0.005)]), EV)
+    off = evaluate(record(tcp=[above(A, 5.0, dx=EV.reach_xy + 0.005)]), EV)
     assert off.reached == 0
-    low = evaluate(_record(tcp=[[5.0, A[0], A[1], A[2] - 0.01]]), EV)  # below the object centre
+    low = evaluate(record(tcp=[[5.0, A[0], A[1], A[2] - 0.01]]), EV)  # below the object centre
     assert low.reached == 0
-    near = evaluate(_record(tcp=[_above(A, 5.0, dx=EV.reach_xy - 0.005)]), EV)
+    near = evaluate(record(tcp=[above(A, 5.0, dx=EV.reach_xy - 0.005)]), EV)
     assert near.reached == 1
 
 
 def test_arriving_at_a_mark_after_the_hand_left_is_not_reaching_it():
     # the TCP is above A's spot at 15 s, when the hand is at D
-    assert evaluate(_record(tcp=[_above(A, 15.0)]), EV).reached == 0
+    assert evaluate(record(tcp=[above(A, 15.0)]), EV).reached == 0
 
 
 def test_observed_needs_a_trajectory_toward_the_object_while_the_hand_is_there():
-    commands = [_command(1.0, A), _command(13.0, D)]
-    m = evaluate(_record(commands=commands), EV)
+    commands = [command(1.0, A), command(13.0, D)]
+    m = evaluate(record(commands=commands), EV)
     assert [v.observed for v in m.visits] == [True, True]
 
 
 def test_never_observed_when_no_trajectory_heads_there():
-    commands = [_command(1.0, A), _command(13.0, (0.307, 0.0, 0.43))]  # second: home, not D
-    m = evaluate(_record(commands=commands), EV)
+    commands = [command(1.0, A), command(13.0, (0.307, 0.0, 0.43))]  # second: home, not D
+    m = evaluate(record(commands=commands), EV)
     assert [v.observed for v in m.visits] == [True, False]
 
 
 def test_a_command_sent_on_the_way_counts_but_one_sent_before_the_hand_left_does_not():
-    on_the_way = evaluate(_record(commands=[_command(1.0, A), _command(11.0, D)]), EV)
+    on_the_way = evaluate(record(commands=[command(1.0, A), command(11.0, D)]), EV)
     assert on_the_way.visits[1].observed
     # a (wrong) target near D sent while the hand was still at A is no reaction to the move
-    early = evaluate(_record(commands=[_command(5.0, D)]), EV)
+    early = evaluate(record(commands=[command(5.0, D)]), EV)
     assert not early.visits[1].observed
 
 
 def test_a_stop_ends_the_heading():
-    m = evaluate(_record(commands=[_command(11.0, D), _command(11.5)]), EV)
+    m = evaluate(record(commands=[command(11.0, D), command(11.5)]), EV)
     assert not m.visits[1].observed
 
 
 def test_reaction_latency_from_the_hand_leaving_to_the_first_trajectory():
-    m = evaluate(_record(commands=[_command(1.0, A), _command(9.95), _command(11.2, D)]), EV)
+    m = evaluate(record(commands=[command(1.0, A), command(9.95), command(11.2, D)]), EV)
     assert m.visits[0].reaction is None
     assert m.visits[1].reaction == pytest.approx(11.2 - 9.9)
-    late = evaluate(_record(commands=[_command(1.0, A), _command(31.0, D)]), EV)
+    late = evaluate(record(commands=[command(1.0, A), command(31.0, D)]), EV)
     assert late.reactions == []
 
 
@@ -140,7 +91,7 @@ def test_pose_computation_and_total_times_come_from_the_events():
         [12.0, "end"],
         [12.1, "bogus"],
     ]
-    m = evaluate(_record(events=events, meta={"mode": "grasp"}), EV)
+    m = evaluate(record(events=events, meta={"mode": "grasp"}), EV)
     assert m.pose_computation == pytest.approx([0.25])
     assert m.total == pytest.approx([11.0])
     assert [v.reached_event for v in m.visits] == [True, False]
@@ -148,40 +99,40 @@ def test_pose_computation_and_total_times_come_from_the_events():
 
 def test_planning_time_pairs_a_target_with_the_next_trajectory_only():
     targets = [[1.0, 1.00, *A], [2.0, 2.00, *A], [3.0, 3.00, *D]]
-    commands = [_command(1.2, A), _command(2.05), _command(3.1, D), _command(20.0, D)]
+    commands = [command(1.2, A), command(2.05), command(3.1, D), command(20.0, D)]
     # target 1 -> 0.2 s; target 2 is followed only by a stop, then target 3 comes first -> none; target 3 -> 0.1 s
-    assert planning_times(_record(targets=targets, commands=commands), EV.planning_window) == pytest.approx([0.2, 0.1])
-    assert planning_times(_record(targets=targets[2:], commands=[_command(9.0, D)]), EV.planning_window) == []
+    assert planning_times(record(targets=targets, commands=commands), EV.planning_window) == pytest.approx([0.2, 0.1])
+    assert planning_times(record(targets=targets[2:], commands=[command(9.0, D)]), EV.planning_window) == []
 
 
 def test_empty_record_gives_no_figures():
-    m = evaluate(RunRecord(meta=_meta()), EV)
+    m = evaluate(RunRecord(meta=meta()), EV)
     assert m.visits == [] and m.pose_computation == [] and m.planning == [] and m.total == []
 
 
 def test_json_round_trip(tmp_path):
-    record = _record(
-        tcp=[_above(A, 5.0)],
+    rec = record(
+        tcp=[above(A, 5.0)],
         events=[[1.0, "hand_seen"]],
-        commands=[_command(1.0, A)],
+        commands=[command(1.0, A)],
         timing=[{"t": 3.0, "figure": "total", "seconds": 2.0}],
     )
     path = tmp_path / "runs" / "r.json"
-    record.save(path)
-    assert RunRecord.load(path) == record
+    rec.save(path)
+    assert RunRecord.load(path) == rec
     assert not list(path.parent.glob("*.part"))
 
 
 def test_summary_and_plot(tmp_path):
-    record = _record(
-        tcp=[_above(A, 5.0)],
-        commands=[_command(1.0, A), _command(11.0, D)],
+    rec = record(
+        tcp=[above(A, 5.0)],
+        commands=[command(1.0, A), command(11.0, D)],
         states=[[0.0, "IDLE"], [0.5, "IDLE"], [1.0, "TRACKING"], [1.1, "MOVING"]],
     )
-    text = summarise(record, EV)
+    text = summarise(rec, EV)
     assert "IDLE -> TRACKING -> MOVING" in text
     assert "observed 2/2, reached 1/2" in text
     assert "mark D" in text and "NOT reached" in text
     path = tmp_path / "run.png"
-    plot_run(record, path, CFG)
+    plot_run(rec, path, CFG)
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and path.stat().st_size < 200_000

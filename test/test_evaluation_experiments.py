@@ -1,0 +1,64 @@
+"""The experiments runner's plan, cells and report on hand-made records (no ROS, no bags)."""
+
+from __future__ import annotations
+
+import json
+
+from evaluation_records import A, D, above, command, record
+
+from handover import config
+from handover.evaluation.experiments import cells, main, plan
+from handover.evaluation.report import write_report
+
+CFG = config.load()
+
+
+def test_plan_covers_every_combination_once():
+    runs = plan(CFG, ["exp1", "exp2", "exp3"], "both", "both", "thesis", 1.0)
+    assert len(runs) == 3 * 9 * 2 * 2  # experiments x bags x occlusion x strategy
+    assert len({r.name for r in runs}) == len(runs)
+    exp2 = [r for r in runs if r.exp == "exp2"]
+    assert {r.scene for r in exp2} == {"rest15"} and {r.mode for r in exp2} == {"keep_reaching"}
+    assert {r.mode for r in runs if r.exp == "exp1"} == {"grasp"}
+    assert {r.scene for r in runs if r.exp == "exp3"} == {"rest10"}
+
+
+def test_sweep_is_the_reactive_strategy_at_each_threshold_without_occlusion():
+    runs = plan(CFG, ["sweep"], "both", "both", "thesis", 1.0)
+    assert len(runs) == 9 * len(CFG.evaluation.thresholds)
+    assert {r.strategy for r in runs} == {"reactive"} and {r.occluded for r in runs} == {False}
+    assert sorted({r.reactive_thr for r in runs}) == sorted(CFG.evaluation.thresholds)
+
+
+def _records():
+    """N-ball in exp2: the reactive run reaches both visits, the baseline only the first."""
+    specs = plan(CFG, ["exp2"], "no", "both", "thesis", 1.0, ("N",), ("ball",))
+    reactive = record(tcp=[above(A, 5.0), above(D, 20.0)], commands=[command(1.0, A), command(11.0, D)])
+    baseline = record(tcp=[above(A, 5.0)], commands=[command(1.0, A)], meta={"strategy": "baseline"})
+    return list(zip(specs, (reactive, baseline), strict=True))
+
+
+def test_cells_count_reached_poses_per_strategy():
+    table = cells(CFG, _records())
+    by = {c["strategy"]: c for c in table}
+    assert (by["reactive"]["reached"], by["reactive"]["total"]) == (2, 2)
+    assert (by["baseline"]["reached"], by["baseline"]["total"]) == (1, 2)
+    assert by["baseline"]["per_run"][0]["missed_positions"] == [2]
+    assert all(c["exp"] == "exp2" and c["occluded"] is False and c["predict"] is False for c in table)
+    json.dumps({"cells": table})  # the form of experiments.json
+
+
+def test_report_puts_ours_beside_the_thesis(tmp_path):
+    table = cells(CFG, _records())
+    path = tmp_path / "experiments.md"
+    write_report(path, table, _records(), CFG, "--exp 2")
+    text = path.read_text()
+    assert "| exp2 | no | 2/2 | 1/2 | 36/36 | 21/36 |" in text
+    assert "thesis table 4.11" in text
+    assert "| N | ball | 0 | 1 | 0 | 2 |" in text  # missed: ours proposed, baseline; thesis proposed, baseline
+    assert "Reached** (experiments 2 and 3" in text  # the definitions are repeated
+
+
+def test_report_only_without_records_says_so(tmp_path, capsys):
+    code = main(["--exp", "2", "--report-only", "--runs", str(tmp_path), "--out", str(tmp_path / "out")])
+    assert code == 1 and "no run recorded" in capsys.readouterr().out
