@@ -60,12 +60,19 @@ done < test/graph/bags.txt
 for t in test/graph/*.test; do
   name=$(basename "$t" .test)
   log="$RESULTS/rostest-$name.log"
-  timeout 900 rostest --text --results-base-dir "$RESULTS/rostest" "$t" > "$log" 2>&1
+  timeout 900 rostest --results-base-dir "$RESULTS/rostest" "$t" > "$log" 2>&1
   status=$?
+  # rostest's own summary; a test killed before it reported counts as a failure (0 tests).
   n=$(grep -aoP '^ \* TESTS: \K[0-9]+' "$log" | tail -1)
-  echo "rostest $name: $( [ "$status" -eq 0 ] && echo ok || echo "FAILED (see $log)" ), ${n:-0} test(s)"
-  [ "$status" -eq 0 ] || tail -n 40 "$log"
-  if [ "$status" -eq 0 ] && [ "${n:-0}" -gt 0 ]; then passed=$((passed + n)); else record "rostest $name" 1; fi
+  bad=$(( $(grep -aoP '^ \* ERRORS: \K[0-9]+' "$log" | tail -1 || echo 0) + $(grep -aoP '^ \* FAILURES: \K[0-9]+' "$log" | tail -1 || echo 0) ))
+  if [ "$status" -eq 0 ] && [ "$bad" -eq 0 ] && [ "${n:-0}" -gt 0 ]; then
+    echo "rostest $name: ok, $n test(s)"
+    passed=$((passed + n))
+  else
+    echo "rostest $name: FAILED (exit $status, ${n:-0} test(s), $bad failed; see $log)"
+    grep -aE -B2 -A12 'Traceback|FAIL:|ERROR:|AssertionError' "$log" | tail -n 40
+    record "rostest $name" 1
+  fi
 done
 
 [ ${#failures[@]} -eq 0 ] || printf 'failed: %s\n' "${failures[@]}"
