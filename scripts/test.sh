@@ -64,7 +64,7 @@ for t in test/graph/*.test; do
   status=$?
   # rostest's own summary; a test killed before it reported counts as a failure (0 tests).
   n=$(grep -aoP '^ \* TESTS: \K[0-9]+' "$log" | tail -1)
-  bad=$(( $(grep -aoP '^ \* ERRORS: \K[0-9]+' "$log" | tail -1 || echo 0) + $(grep -aoP '^ \* FAILURES: \K[0-9]+' "$log" | tail -1 || echo 0) ))
+  bad=$(( $(grep -aoP ' \* ERRORS: \K[0-9]+' "$log" | tail -1 || echo 0) + $(grep -aoP ' \* FAILURES: \K[0-9]+' "$log" | tail -1 || echo 0) ))
   if [ "$status" -eq 0 ] && [ "$bad" -eq 0 ] && [ "${n:-0}" -gt 0 ]; then
     echo "rostest $name: ok, $n test(s)"
     passed=$((passed + n))
