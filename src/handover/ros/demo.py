@@ -1,56 +1,52 @@
-"""``rosrun handover demo``: the README's main job.
+"""``rosrun handover demo`` (``make demo``): the README's main job.
 
-Starts ``reactive.launch`` on a private ROS master, drives it and prints a summary of what the
-graph did. Today the graph holds the state machine only, so the demo plays the events a
-handover produces and shows the states it went through; it says so in its output.
+Makes (or reuses) a generated bag, plays it through the whole graph (``run_bag``: reactive.launch
+on a private master, everything recorded) in grasp mode, then prints the summary (states visited,
+poses reached, pose computation, planning and total times) and writes a picture of the run: the
+top-down path of the hand and of the gripper with the marks.
 """
 
 from __future__ import annotations
 
-import os
-import socket
-import subprocess
-import sys
-import time
+import argparse
+from pathlib import Path
 
-import rospy
-from std_msgs.msg import String
+from handover import config as config_mod
+from handover.config import PACKAGE_ROOT
+from handover.evaluation.plots import plot_run
+from handover.evaluation.report import summarise
+from handover.ros.make_scene_bag import write_bag
+from handover.ros.run import run_bag
+from handover.scene import Scene
 
-HANDOVER_EVENTS = ["start", "hand_seen", "object_seen", "motion_started", "hand_moved", "motion_started",
-                   "near_target", "target_reached", "end", "start"]
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("localhost", 0))
-        return s.getsockname()[1]
+OUT = PACKAGE_ROOT / "build" / "demo"
 
 
-def main() -> None:
-    port = _free_port()
-    os.environ["ROS_MASTER_URI"] = f"http://localhost:{port}"
-    launch = subprocess.Popen(["roslaunch", "-p", str(port), "handover", "reactive.launch"],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    try:
-        rospy.init_node("handover_demo", anonymous=True, disable_signals=True)
-        states: list[str] = []
-        rospy.Subscriber("state", String, lambda m: states.append(m.data))
-        events = rospy.Publisher("event", String, queue_size=10)
-        deadline = time.monotonic() + 30.0
-        while not states and time.monotonic() < deadline and launch.poll() is None:
-            time.sleep(0.1)
-        if not states:
-            sys.exit(f"demo: the graph did not come up:\n{launch.stderr.read() if launch.poll() is not None else ''}")
-        while events.get_num_connections() == 0:
-            time.sleep(0.05)
-        for event in HANDOVER_EVENTS:
-            events.publish(event)
-            time.sleep(0.1)
-        time.sleep(0.5)
-        print("demo: reactive.launch started the fsm node; the perception and motion nodes are not in the graph yet,")
-        print("demo: so the events of one reactive handover were published by hand:")
-        print("  events: " + " ".join(HANDOVER_EVENTS))
-        print("  states: " + " -> ".join(states))
-    finally:
-        launch.terminate()
-        launch.wait(timeout=20)
+def main(argv: list[str] | None = None) -> None:
+    p = argparse.ArgumentParser(prog="demo", description="one grasp-mode handover on a generated bag")
+    p.add_argument("--trajectory", default="N", choices=("N", "Z", "C"))
+    p.add_argument("--object", default="jenga", choices=("marker", "jenga", "ball"))
+    p.add_argument("--profile", default="rest15", help="scene profile of the bag (hand dwell times)")
+    p.add_argument("--duration", type=float, default=20.0, help="seconds of the scene to record")
+    p.add_argument("--strategy", default="reactive", choices=("reactive", "baseline"))
+    p.add_argument("--occlusion", action="store_true", help="draw the arm into the camera image")
+    p.add_argument("-o", "--output", type=Path, default=OUT, help="folder for the bag, record, summary, picture")
+    a = p.parse_args(argv)
+    cfg = config_mod.load()
+    a.output.mkdir(parents=True, exist_ok=True)
+    bag = a.output / f"{a.trajectory}_{a.object}_{a.profile}_s1.bag"
+    if not bag.exists():
+        print(f"demo: generating {bag.name} ({a.duration:.0f} s of a person handing a {a.object} over, seed 1)")
+        scene = Scene(cfg, a.trajectory, a.object, a.profile, seed=1, duration=a.duration)
+        write_bag(scene, bag)
+    print(f"demo: playing {bag} through reactive.launch (strategy {a.strategy}, grasp mode, "
+          f"occlusion {'on' if a.occlusion else 'off'}); this takes the bag's length")
+    record = run_bag(bag, strategy=a.strategy, occlusion=a.occlusion, mode="grasp", profile="fast",
+                     config=cfg, log=a.output / "launch.log")
+    record.save(a.output / "record.json")
+    summary = summarise(record, cfg.evaluation)
+    (a.output / "summary.txt").write_text(summary + "\n")
+    plot_run(record, a.output / "run.png", cfg)
+    print(summary)
+    print(f"demo: wrote {a.output / 'summary.txt'}, {a.output / 'run.png'} (paths), "
+          f"{a.output / 'record.json'} (everything recorded), {a.output / 'launch.log'}")
