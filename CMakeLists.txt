@@ -19,6 +19,7 @@ catkin_install_python(
     nodes/bounding_box_compute
     nodes/demo
     nodes/experiments
+    nodes/fault_filter
     nodes/fsm
     nodes/make_scene_bag
     nodes/mediapipe
