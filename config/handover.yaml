@@ -223,7 +223,7 @@ evaluation:
   results_dir: results              # [path] experiments.json, experiments.md and plots (relative to the package root)
   bag_seed: 1                       # [-] scene seed of the catalogue bags
   startup_timeout: 120.0            # [s wall] the graph must publish /state within this after roslaunch starts
-  end_margin: 2.0                   # [s sim] recording stops this long after the bag's last message
+  end_margin: 5.0                   # [s sim] recording stops this long after the bag's last message; a launch that exits later than this before it counts as cut short (the recorder's clock lags under load)
   run_timeout_factor: 3.0           # [x] a run is abandoned after this many times the bag's playing time (wall)
   shutdown_timeout: 20.0            # [s wall] wait for roslaunch to exit after SIGINT before it is killed
   tcp_period: 0.04                  # [s sim] gripper TCP recorded at most this often

@@ -170,7 +170,9 @@ def run_all(cfg: Config, runs: list[RunSpec], bag_dir: Path, run_dir: Path, limi
         code = _run(spec, bag, run_dir / f"{spec.name}.json", timeout)
         took = time.monotonic() - started
         left = (time.monotonic() - began) / k * (len(todo) - k)
-        status = "ok" if code == 0 else f"FAILED (exit {code}; see {spec.name}.log)"
+        record = run_dir / f"{spec.name}.json"
+        status = f"ended {RunRecord.load(record).meta.ended}" if code == 0 and record.exists() else "FAILED"
+        status += f" (log: {spec.name}.log)"
         print(
             f"experiments: [{k}/{len(todo)}] {spec.name}: {status} in {took:.0f} s, about {left / 60:.0f} min left",
             flush=True,

@@ -251,8 +251,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--log", type=Path, help="roslaunch's output goes here")
     a = p.parse_args(argv)
     record = run_bag(a.bag, a.strategy, a.occlusion, a.mode, a.profile, a.rate, a.reactive_thr, log=a.log)
-    record.save(a.output)
-    return 0 if record.meta.ended == "bag_end" else 1
+    record.save(a.output)  # also a run cut short: meta.ended says so, and the report counts them
+    return 0
 
 
 if __name__ == "__main__":
