@@ -53,7 +53,7 @@ def test_report_puts_ours_beside_the_thesis(tmp_path):
     path = tmp_path / "experiments.md"
     write_report(path, table, _records(), CFG, "--exp 2")
     text = path.read_text()
-    assert "| exp2 | no | 2/2 | 1/2 | 36/36 | 21/36 |" in text
+    assert "| exp2 | no | 2/2 | 1/2 | 36/36 (4/4 on these bags) | 21/36 (2/4) |" in text
     assert "thesis table 4.11" in text
     assert "| N | ball | 0 | 1 | 0 | 2 |" in text  # missed: ours proposed, baseline; thesis proposed, baseline
     assert "Reached** (experiments 2 and 3" in text  # the definitions are repeated

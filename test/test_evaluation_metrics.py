@@ -71,6 +71,7 @@ def test_a_command_sent_on_the_way_counts_but_one_sent_before_the_hand_left_does
 def test_a_stop_ends_the_heading():
     m = evaluate(record(commands=[command(11.0, D), command(11.5)]), EV)
     assert not m.visits[1].observed
+    assert m.stops == 1
 
 
 def test_reaction_latency_from_the_hand_leaving_to_the_first_trajectory():

@@ -197,6 +197,7 @@ def cells(cfg: Config, records: list[tuple[RunSpec, RunRecord]]) -> list[dict]:
                 "visits": len(m.visits),
                 "missed_positions": [v.visit.index for v in m.visits if not (v.observed if grasp else v.reached)],
                 "reached_events": m.reached_events,
+                "stops": m.stops,
                 "pose_computation": mean(m.pose_computation),
                 "planning": mean(m.planning),
                 "total": mean(m.total),

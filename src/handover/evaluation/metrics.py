@@ -70,6 +70,7 @@ class RunMetrics:
     pose_computation: list[float]
     planning: list[float]
     total: list[float]
+    stops: int  # empty trajectories sent (stop the arm): replans, the baseline's stops and the watchdogs'
 
     @property
     def observed(self) -> int:
@@ -208,4 +209,5 @@ def evaluate(record: RunRecord, cfg: EvaluationConfig) -> RunMetrics:
             )
         )
     pose, total = timing_figures(record)
-    return RunMetrics(results, pose, planning_times(record, cfg.planning_window), total)
+    stops = sum(1 for c in record.commands if c[2] == 0)
+    return RunMetrics(results, pose, planning_times(record, cfg.planning_window), total, stops)

@@ -57,7 +57,7 @@ def summarise(record: RunRecord, cfg: EvaluationConfig) -> str:
         f"  planning (target -> trajectory): {_seconds(metrics.planning)}",
         f"  total (hand_seen -> end): {_seconds(metrics.total)}",
         f"  reaction latency (hand starts to move -> new trajectory): {_seconds(metrics.reactions)}",
-        f"  recorded: {len(record.events)} events, {len(record.commands)} commands, "
+        f"  recorded: {len(record.events)} events, {len(record.commands)} commands ({metrics.stops} stops), "
         f"{len(record.targets)} targets, {len(record.tcp)} TCP samples, {len(record.truth)} truth frames",
     ]
     return "\n".join(lines)
@@ -118,13 +118,7 @@ def _experiment_section(exp: str, occluded: bool, cells: list[dict]) -> list[str
             traj, obj = bag.split("-")
             out.append(f"| {traj} | {obj} | " + " | ".join(_fmt(v, digits) for v in ours + theirs) + " |")
         if key == "missed":
-            out.append(
-                "| total | | "
-                + " | ".join(f"{sum(s):.0f} of {4 * len(bags)}" if s else "-" for s in sums[:2])
-                + " | "
-                + " | ".join(f"{sum(s):.0f} of 36" if s else "-" for s in sums[2:])
-                + " |"
-            )
+            out.append("| total | | " + " | ".join(f"{sum(s):.0f} of {4 * len(s)}" if s else "-" for s in sums) + " |")
         else:
             out.append("| mean | | " + " | ".join(_fmt(statistics.fmean(s) if s else None) for s in sums) + " |")
         out.append("")
@@ -213,10 +207,13 @@ def write_report(path: Path, cells: list[dict], records: list, cfg: Config, comm
             " / ".join(_fmt(pick[s][k]) for s in ("reactive", "baseline") if s in pick)
             for k in ("pose_computation", "planning", "total_time", "reaction")
         ]
+        bags = _bags(list(pick.values()))
+        ref = thesis.TABLES[thesis.EXPERIMENT_TABLES[(exp, occluded)][3]]
+        n = 4 * len(bags)
+        here = [n - sum(ref[b][k] for b in bags) for k in (0, 1)]
         lines.append(
-            f"| {exp} | {'yes' if occluded else 'no'} | {ours[0]} | {ours[1]} | {t_prop}/36 | {t_base}/36 | "
-            + " | ".join(times)
-            + " |"
+            f"| {exp} | {'yes' if occluded else 'no'} | {ours[0]} | {ours[1]} | {t_prop}/36 ({here[0]:.0f}/{n}"
+            f" on these bags) | {t_base}/36 ({here[1]:.0f}/{n}) | " + " | ".join(times) + " |"
         )
     lines += [
         "",
