@@ -90,6 +90,19 @@ perception:
     reactive_thr: 0.03                # [m] Algorithm 2: box centre moved this far from the last target -> hand_moved
     object_seen_score: 0.8            # [0..1] score above which object_seen is sent
     object_lost_score: 0.5            # [0..1] score below which object_lost is sent
+  estimator:                          # issue 9: constant-velocity Kalman filter on the box centre in panda_link0 (perception/estimator.py)
+    predict: false                    # [bool] pose_planner aims at the filtered centre predicted `lead` ahead and bridges gaps; false = the thesis's behaviour
+    measurement_noise: 0.003          # [m] std of one box-centre measurement, per axis
+    acceleration_psd: 0.05            # [m^2/s^3] spectral density of the white acceleration driving the hand: higher follows starts and stops sooner, smooths less
+    initial_velocity: 0.3             # [m/s] std of the velocity when the filter (re)starts
+    gate: 16.27                       # [chi^2, 3 dof] squared Mahalanobis distance of a box beyond which it is an outlier (16.27: 0.1 % of true boxes)
+    max_outliers: 4                   # [count] consecutive outliers after which the filter restarts at the box (the hand really jumped)
+    motion_gate: 11.34                # [chi^2, 3 dof] squared Mahalanobis norm of the velocity above which the hand counts as moving and is extrapolated (11.34: 1 % of still hands)
+    gap_horizon: 1.0                  # [s] perception gaps up to this long (from the last accepted box) are bridged by prediction; longer: lost
+    max_coast: 0.5                    # [s] motion is extrapolated at most this far past the last accepted box; beyond, the estimate holds still
+    lead: 0.3                         # [s] the target is the centre predicted this far ahead of now (the arm's time to get there)
+    gap_after: 0.15                   # [s] no box for this long: pose_planner's timer publishes from the prediction (above the chain's latency)
+    period: 0.05                      # [s] how often pose_planner's timer checks for a gap
 
 motion:
   strategy: reactive          # [reactive|baseline] Algorithms 3/4/8/9 (replan from where the arm is) or 10-13 (home first)

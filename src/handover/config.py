@@ -151,6 +151,24 @@ class TargetConfig:
 
 
 @dataclasses.dataclass(frozen=True)
+class EstimatorConfig:
+    """The hand/object state estimator and its use by pose_planner (issue 9: ``predict``)."""
+
+    predict: bool
+    measurement_noise: float
+    acceleration_psd: float
+    initial_velocity: float
+    gate: float
+    max_outliers: int
+    motion_gate: float
+    gap_horizon: float
+    max_coast: float
+    lead: float
+    gap_after: float
+    period: float
+
+
+@dataclasses.dataclass(frozen=True)
 class PerceptionConfig:
     """The perception chain: hand, object, box, target."""
 
@@ -159,6 +177,7 @@ class PerceptionConfig:
     segment: SegmentConfig
     box: BoxConfig
     target: TargetConfig
+    estimator: EstimatorConfig
 
 
 @dataclasses.dataclass(frozen=True)

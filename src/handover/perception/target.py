@@ -11,10 +11,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from handover.config import TargetConfig
+from handover.config import PerceptionConfig, TargetConfig
 from handover.fsm import Event, State
 from handover.geometry import quaternion_to_matrix
 from handover.perception import EventOnce
+from handover.perception.estimator import HandEstimator, Update
 
 
 @dataclass(frozen=True)
@@ -55,34 +56,98 @@ class PosePlanner:
     """pose_planner's policy for one box (SPEC 4, 5): object_seen / object_lost from the score;
     targets in TRACKING; in MOVING only Algorithm 2 (box centre moved more than reactive_thr
     from the last target -> hand_moved and the new target); nothing in any other state
-    (REACHING ignores perception by design, Algorithm 6)."""
+    (REACHING ignores perception by design, Algorithm 6).
+
+    With an ``estimator`` (``perception.estimator.predict``, issue 9) the centre used for the
+    target and for the reactive_thr test is the filtered one predicted ``lead`` s ahead of
+    ``now``, orientation and size those of the last accepted box; a gap in perception (no box,
+    a low score, an outlier) is bridged by the prediction until the estimate is lost, and only
+    then is object_lost sent. Without one the behaviour is the thesis's, box by box."""
 
     cfg: TargetConfig
+    estimator: HandEstimator | None = None
+    lead: float = 0.0
+    gap_after: float = 0.0
     last_centre: np.ndarray | None = None
     once: EventOnce = field(default_factory=EventOnce)
+    _held: tuple[np.ndarray, np.ndarray] | None = field(default=None, init=False, repr=False)  # last accepted box
+    _heard: float = field(default=-np.inf, init=False, repr=False)  # clock time of the last box message
+
+    @classmethod
+    def from_config(cls, cfg: PerceptionConfig) -> PosePlanner:
+        """The planner with the estimator when ``estimator.predict`` is set."""
+        est = cfg.estimator
+        if not est.predict:
+            return cls(cfg.target)
+        return cls(cfg.target, HandEstimator(est), est.lead, est.gap_after)
 
     def state_changed(self) -> None:
         self.once.state_changed()
 
     def on_box(
-        self, state: State | None, box_pose: np.ndarray | None, size: np.ndarray, score: float
+        self,
+        state: State | None,
+        box_pose: np.ndarray | None,
+        size: np.ndarray,
+        score: float,
+        stamp: float = 0.0,
+        now: float | None = None,
     ) -> tuple[list[Event], Target | None]:
         """Events to send and the target to publish (or None) for one box in panda_link0;
-        ``box_pose`` None is a frame without an object (its score only)."""
+        ``box_pose`` None is a frame without an object (its score only). ``stamp`` is the box's
+        time, ``now`` the clock (default ``stamp``) [s]; only the estimator uses them."""
+        now = stamp if now is None else now
+        self._heard = now
         events: list[Event] = []
         if state is State.NO_OBJECT and score > self.cfg.object_seen_score and self.once(Event.OBJECT_SEEN):
             events.append(Event.OBJECT_SEEN)
+        measured = box_pose is not None and score >= self.cfg.object_lost_score
+        if self.estimator is not None:
+            if measured and np.all(np.isfinite(box_pose)):
+                self._accept(box_pose, size, stamp)
+            return self._bridge(state, now, events)
         if state is State.TRACKING and score < self.cfg.object_lost_score and self.once(Event.OBJECT_LOST):
             events.append(Event.OBJECT_LOST)
-        if box_pose is None or score < self.cfg.object_lost_score or state not in (State.TRACKING, State.MOVING):
+        if not measured or state not in (State.TRACKING, State.MOVING):
             return events, None
+        return events, self._reactive(state, box_pose, size, events)
+
+    def on_tick(self, state: State | None, now: float) -> tuple[list[Event], Target | None]:
+        """The estimator's timer: no box message for ``gap_after`` s (the hand hidden by the
+        arm, so no keypoints and no box at all) -> the predicted target, or object_lost once the
+        estimate is lost. Nothing without an estimator or while boxes come."""
+        if self.estimator is None or now - self._heard < self.gap_after:
+            return [], None
+        return self._bridge(state, now, [])
+
+    def _accept(self, box_pose: np.ndarray, size: np.ndarray, stamp: float) -> None:
+        """Feed the estimator; hold the box's orientation and size unless it is an outlier."""
+        if self.estimator.update(box_pose[:3, 3], stamp) not in (Update.GATED, Update.STALE):
+            self._held = (box_pose, np.asarray(size, dtype=float))
+
+    def _bridge(self, state: State | None, now: float, events: list[Event]) -> tuple[list[Event], Target | None]:
+        """The target at the centre predicted ``lead`` ahead while the estimate lasts; once it
+        is lost, object_lost in TRACKING (a bridged gap sends nothing)."""
+        estimate = self.estimator.predict(now, ahead=self.lead)
+        if estimate is None or self._held is None:
+            if state is State.TRACKING and self.once(Event.OBJECT_LOST):
+                events.append(Event.OBJECT_LOST)
+            return events, None
+        if state not in (State.TRACKING, State.MOVING):
+            return events, None
+        pose = self._held[0].copy()
+        pose[:3, 3] = estimate.position
+        return events, self._reactive(state, pose, self._held[1], events)
+
+    def _reactive(self, state: State, box_pose: np.ndarray, size: np.ndarray, events: list[Event]) -> Target | None:
+        """Algorithm 2 in MOVING (appends hand_moved to ``events``), then the grasp target."""
         centre = box_pose[:3, 3]
         if state is State.MOVING:
             if self.last_centre is not None and np.linalg.norm(centre - self.last_centre) <= self.cfg.reactive_thr:
-                return events, None
+                return None
             if self.once(Event.HAND_MOVED):
                 events.append(Event.HAND_MOVED)
         target = grasp_target(box_pose, size, self.cfg)
         if target is not None:
             self.last_centre = centre.copy()
-        return events, target
+        return target
