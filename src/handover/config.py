@@ -55,6 +55,7 @@ class OcclusionConfig:
     poll_period: float
     warn_period: float
     queue: int
+    wait_offsets: tuple[float, ...]
 
 
 @dataclasses.dataclass(frozen=True)
