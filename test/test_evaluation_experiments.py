@@ -62,3 +62,17 @@ def test_report_puts_ours_beside_the_thesis(tmp_path):
 def test_report_only_without_records_says_so(tmp_path, capsys):
     code = main(["--exp", "2", "--report-only", "--runs", str(tmp_path), "--out", str(tmp_path / "out")])
     assert code == 1 and "no run recorded" in capsys.readouterr().out
+
+
+def test_sweep_report_has_one_column_per_threshold_beside_tables_3_1_to_3_3(tmp_path):
+    specs = [s for s in plan(CFG, ["sweep"], "no", "reactive", "thesis", 1.0, ("N",), ("ball",))]
+    events = [[1.0, "hand_seen"], [2.0, "object_seen"], [2.5, "motion_started"], [20.0, "end"]]
+    records = [(s, record(events=events, meta={"mode": "grasp", "scene": "fluid"})) for s in specs]
+    table = cells(CFG, records)
+    assert [c["reactive_thr"] for c in table] == sorted(CFG.evaluation.thresholds)
+    assert {c["total_time"] for c in table} == {19.0}
+    path = tmp_path / "experiments.md"
+    write_report(path, table, records, CFG, "--exp sweep")
+    text = path.read_text()
+    assert "tables 3.1-3.3" in text and "| 1.5 cm | 3 cm | 5 cm | 7 cm |" in text
+    assert "| N | ball | 0.500 | 0.500 | 0.500 | 0.500 | 0.063 | 0.051 | 0.096 | 0.032 |" in text  # ours, table 3.1
