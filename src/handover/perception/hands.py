@@ -11,6 +11,7 @@ object stands on.
 
 from __future__ import annotations
 
+import contextlib
 from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
@@ -200,6 +201,8 @@ class MediaPipeHandDetector:
 
     Video mode needs strictly increasing timestamps; a bag that loops or a clock that goes back
     would make it raise, so the landmarker is recreated (tracking restarts) when time goes back.
+    An image MediaPipe fails on (an empty one, say) leaves its graph failing every later frame,
+    so after any failure the landmarker is dropped and the next frame starts a fresh one.
     """
 
     def __init__(self, cfg: HandsConfig) -> None:
@@ -232,8 +235,15 @@ class MediaPipeHandDetector:
             self.close()
             self._landmarker = self._create()
         self._last_ms = ms
+        if rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.size == 0:
+            raise PerceptionError(f"MediaPipe needs an HxWx3 image, got shape {rgb.shape}")
         image = mp.Image(image_format=mp.ImageFormat.SRGB, data=np.ascontiguousarray(rgb, dtype=np.uint8))
-        result = self._landmarker.detect_for_video(image, ms)
+        try:
+            result = self._landmarker.detect_for_video(image, ms)
+        except (RuntimeError, ValueError) as exc:
+            self.close()
+            reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            raise PerceptionError(f"MediaPipe failed on a {rgb.shape[1]}x{rgb.shape[0]} image ({reason})") from exc
         if not result.hand_landmarks:
             return None
         h, w = rgb.shape[:2]
@@ -244,5 +254,7 @@ class MediaPipeHandDetector:
 
     def close(self) -> None:
         if self._landmarker is not None:
-            self._landmarker.close()
-            self._landmarker = None
+            landmarker, self._landmarker = self._landmarker, None
+            # a graph that failed on a frame raises that failure again on close: it is gone anyway
+            with contextlib.suppress(RuntimeError, ValueError):
+                landmarker.close()

@@ -60,6 +60,9 @@ def main() -> None:
             warn(NAME, str(exc))
             return
         hand_pose = pose_to_matrix(hand.pose)
+        if not np.all(np.isfinite(hand_pose)):
+            warn(NAME, "non-finite /hand_pose; frame skipped")
+            return
         msg = BoundingBox3DStamped(header=hand.header)
         try:
             points = object_points(depth, camera.intr, hand_pose, cfg.extractor.cube_delta)

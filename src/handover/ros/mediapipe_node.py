@@ -18,6 +18,7 @@ from geometry_msgs.msg import Vector3Stamped
 from sensor_msgs.msg import Image
 
 from handover.msg import Keypoints2D
+from handover.perception import PerceptionError
 from handover.perception.hands import HandPresence, MediaPipeHandDetector, PalmNormalAverage, palm_normal
 from handover.perception.segment import hand_plane_normal
 from handover.ros.convert import EncodingError, image_to_depth_m, image_to_rgb
@@ -52,7 +53,11 @@ def main() -> None:
         except EncodingError as exc:
             warn(NAME, f"{exc}; palm normal from the world landmarks only")
             depth = None
-        hand = detector.detect(rgb, msg.header.stamp.to_sec())
+        try:
+            hand = detector.detect(rgb, msg.header.stamp.to_sec())
+        except PerceptionError as exc:
+            warn(NAME, str(exc))
+            return
         event = presence.update(hand is not None, state.state)
         if event is not None:
             send(event)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+import time
 from collections.abc import Callable
 
 import rospy
@@ -14,6 +16,9 @@ from handover.ros.convert import intrinsics
 
 CAMERA_INFO = "/camera/aligned_depth_to_color/camera_info"
 DEPTH = "/camera/aligned_depth_to_color/image_raw"
+WARN_PERIOD = 2.0  # [s] a bad-input line of one kind is logged at most this often
+_NUMBER = re.compile(r"-?\d+(\.\d*)?(e[-+]?\d+)?")
+_warned: dict[str, float] = {}
 
 
 def colour_topic() -> str:
@@ -22,8 +27,14 @@ def colour_topic() -> str:
 
 
 def warn(node: str, text: str) -> None:
-    """A bad-input line, at most every 2 s per call site: bad frames never kill a node."""
-    rospy.logwarn_throttle(2.0, f"{node}: {text}")
+    """A bad-input line, at most every WARN_PERIOD s per kind (the text with its numbers blanked):
+    bad frames never kill a node, a flood of one fault does not fill the log, and it does not hide
+    a different fault either (rospy's throttle keys on the call site, which is this function)."""
+    line = f"{node}: {text}"
+    kind, now = _NUMBER.sub("#", line), time.monotonic()
+    if now - _warned.get(kind, float("-inf")) >= WARN_PERIOD:
+        _warned[kind] = now
+        rospy.logwarn(line)
 
 
 class StateListener:
