@@ -10,6 +10,8 @@
   <arg name="sim" default="true" doc="true: simulated trajectory controller; false: the lab's franka_ros controller"/>
   <arg name="autostart" default="true" doc="send 'start' once the graph is up"/>
   <arg name="rate" default="1.0" doc="bag playback rate (the timing figures assume 1.0)"/>
+  <arg name="predict" default="false" doc="pose_planner aims at the Kalman-filtered hand predicted ahead and bridges short perception gaps"/>
+  <arg name="reactive_thr" default="" doc="[m] override of perception.target.reactive_thr (the threshold sweep); empty = the config's"/>
   <arg name="joint_states" default="/joint_states" doc="where the robot's joint states come from (sim:=false: franka_ros's)"/>
   <arg name="camera_topics" default="/camera/color/image_raw /camera/aligned_depth_to_color/image_raw /camera/aligned_depth_to_color/camera_info /tf_static"
        doc="the bag topics the graph reads (the ground truth in a generated bag is for the evaluator only)"/>
@@ -19,6 +21,8 @@
   <param name="handover/fsm/keep_reaching" value="$(eval mode == 'keep_reaching')"/>
   <param name="handover/motion/strategy" value="$(arg strategy)"/>
   <param name="handover/motion/profile" value="$(arg profile)"/>
+  <param name="handover/perception/estimator/predict" value="$(arg predict)"/>
+  <param if="$(eval reactive_thr != '')" name="handover/perception/target/reactive_thr" value="$(arg reactive_thr)" type="double"/>
 
   <!-- The robot: its model, its TF tree and (in simulation) its controller. -->
   <param name="robot_description" textfile="$(find example-robot-data)/robots/panda_description/urdf/panda.urdf"/>
@@ -32,16 +36,16 @@
         args="--clock --hz 250 --wait-for-subscribers -d 1 -r $(arg rate) $(arg bag) --topics $(arg camera_topics)"/>
   <node unless="$(eval bag != '')" pkg="handover" type="static_frames" name="static_frames"/>
 
-  <!-- Perception (SPEC 4, 5) -->
+  <!-- Perception (SPEC 4, 5); a perception node that dies is restarted, the arm's watchdog holds meanwhile -->
   <node if="$(arg occlusion)" pkg="handover" type="occlusion" name="occlusion" output="screen"/>
-  <node pkg="handover" type="mediapipe" name="mediapipe" output="screen">
+  <node pkg="handover" type="mediapipe" name="mediapipe" output="screen" respawn="true">
     <param name="occlusion" value="$(arg occlusion)"/>
   </node>
-  <node pkg="handover" type="object_extractor" name="object_extractor" output="screen">
+  <node pkg="handover" type="object_extractor" name="object_extractor" output="screen" respawn="true">
     <param name="occlusion" value="$(arg occlusion)"/>
   </node>
-  <node pkg="handover" type="bounding_box_compute" name="bounding_box_compute" output="screen"/>
-  <node pkg="handover" type="pose_planner" name="pose_planner" output="screen"/>
+  <node pkg="handover" type="bounding_box_compute" name="bounding_box_compute" output="screen" respawn="true"/>
+  <node pkg="handover" type="pose_planner" name="pose_planner" output="screen" respawn="true"/>
 
   <!-- Decision and motion -->
   <node pkg="handover" type="fsm" name="fsm" output="screen" required="true">

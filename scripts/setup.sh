@@ -52,7 +52,7 @@ fi
 
 # 4. The Panda meshes under the package name the URDF uses (package://example-robot-data/...)
 erd="$WS/share/example-robot-data"
-if [ ! -f "$erd/package.xml" ]; then
+if [ ! -f "$erd/package.xml" ] || [ ! -e "$erd/robots" ]; then
   robots=$(ls -d "$VENV"/lib/python3*/site-packages/cmeel.prefix/share/example-robot-data/robots)
   mkdir -p "$erd"
   ln -sfn "$robots" "$erd/robots"

@@ -15,7 +15,7 @@ from test_motion_strategies import BASE, DT, A, B, Loop
 from handover.faults import FlakyPlanner
 from handover.fsm import Event, State
 from handover.motion.planner import MotionPlanner, PlanningError
-from handover.motion.strategies import PERCEPTION_STALE, make_policy
+from handover.motion.strategies import make_policy
 from handover.safety import CommandChecker, stop_time
 
 W = BASE.watchdog
@@ -73,7 +73,7 @@ def cut_and_measure(w: Watched, cut: str) -> tuple[float, float]:
     setattr(w, cut, False)
     n = len(w.loop.events)
     w.run(W.perception_timeout + 1.0)
-    assert PERCEPTION_STALE in w.loop.events[n:], f"no {PERCEPTION_STALE} after the {cut} stopped"
+    assert Event.PERCEPTION_STALE in w.loop.events[n:], f"no {Event.PERCEPTION_STALE} after the {cut} stopped"
     assert Event.TARGET_REACHED not in w.loop.events[n:], "the arm went on to the target blind"
     assert w.loop.fsm.state is State.MOVING, "the watchdog must change no state"
     t_event = t_cut + W.perception_timeout + DT  # ticks are DT apart: the event comes at the first stale tick
@@ -106,7 +106,7 @@ def test_no_watchdog_stop_while_going_home(planner):
     w.loop.publish(Event.MOVING_AWAY_TO_HOME)
     w.frames = w.boxes = False
     w.run(4.0)
-    assert PERCEPTION_STALE not in w.loop.events
+    assert Event.PERCEPTION_STALE not in w.loop.events
     np.testing.assert_allclose(w.loop.sim.state(w.loop.now)[0], planner.robot.home, atol=BASE.motion.home_tolerance)
 
 
@@ -132,7 +132,7 @@ def test_baseline_holds_then_goes_home_first_on_a_new_target(planner):
     start_moving(w)
     w.boxes = False
     w.run(W.perception_timeout + 0.6)
-    assert PERCEPTION_STALE in w.loop.events
+    assert Event.PERCEPTION_STALE in w.loop.events
     w.boxes = True
     far = B
     w.loop.target(far)  # the hand moved while the arm was held: hand_moved (Algorithm 11)

@@ -46,6 +46,9 @@ class Event(enum.StrEnum):
     # Told to the graph, changes no state: the target could not be planned to (unreachable,
     # colliding, planner failure), so the arm did not move.
     MOTION_FAILED = "motion_failed"
+    # Told to the graph, changes no state: the motion watchdog stopped the arm because the
+    # camera or perception went quiet while it moved toward the hand (it resumes by itself).
+    PERCEPTION_STALE = "perception_stale"
 
 
 S, E = State, Event

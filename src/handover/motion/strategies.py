@@ -25,7 +25,7 @@ Watchdogs (issue 8): stale joint states stop the arm with an empty command (the 
 brakes; nothing is known to plan from). Stale perception (no box for
 ``watchdog.perception_timeout`` while MOVING) or no camera frame (``watchdog.frame_timeout``
 while MOVING or REACHING) stops an arm moving toward the hand with a braking trajectory within
-the limits, tells ``PERCEPTION_STALE`` and holds; once input is fresh again the arm resumes
+the limits, tells ``perception_stale`` and holds; once input is fresh again the arm resumes
 toward its target. Each perception watchdog is armed by the first message of its kind (a
 graph without a camera has no targets either).
 """
@@ -42,10 +42,6 @@ from handover.faults import FlakyPlanner, wants_flaky_planner
 from handover.fsm import Event, State
 from handover.motion.planner import MotionPlanner, PlanningError
 from handover.motion.timing import Trajectory
-
-# Told on /event when the perception watchdog stops the arm; changes no state. The one place to
-# replace by an Event member once fsm.py has one (proposed: PERCEPTION_STALE = "perception_stale").
-PERCEPTION_STALE = "perception_stale"
 
 
 class Mode(enum.Enum):
@@ -93,6 +89,10 @@ class MotionPolicy:
         self._hand_open: bool | None = None
         self._last_failure = -np.inf
         self._perceived: float | None = None  # last /3d_object_bb; None = watchdog not armed
+        # With prediction (issue 9) the pose planner bridges gaps up to its horizon: the arm
+        # keeps going as long as the estimate does.
+        est = cfg.perception.estimator
+        self._perception_timeout = est.gap_horizon if est.predict else cfg.watchdog.perception_timeout
         self._framed: float | None = None  # last colour frame; None = watchdog not armed
 
     # -- inputs ----------------------------------------------------------------------------
@@ -152,8 +152,9 @@ class MotionPolicy:
         toward_hand = self.state in (State.MOVING, State.REACHING)
         if toward_hand and self._framed is not None and now - self._framed > w.frame_timeout:
             return f"no camera frame for {now - self._framed:.2f} s"
-        if self.state is State.MOVING and self._perceived is not None and now - self._perceived > w.perception_timeout:
-            return f"no fresh perception (/3d_object_bb) for {now - self._perceived:.2f} s"
+        quiet = None if self._perceived is None else now - self._perceived
+        if self.state is State.MOVING and quiet is not None and quiet > self._perception_timeout:
+            return f"no fresh perception (/3d_object_bb) for {quiet:.2f} s"
         return None
 
     def _perception_watchdog(self, now: float, out: Actions) -> bool:
@@ -162,7 +163,7 @@ class MotionPolicy:
         why = self.stale_perception(now)
         if why is not None and self.mode is Mode.TO_TARGET:
             out.trajectory = self._send(self.planner.stop(*self.current(now)), now)
-            out.events.append(PERCEPTION_STALE)
+            out.events.append(Event.PERCEPTION_STALE)
             out.warnings.append(why + ": stopping the arm")
             self.mode = Mode.HELD
             return True

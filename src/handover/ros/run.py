@@ -1,6 +1,6 @@
 """Run one bag through the whole graph and record what it did (issue 7): ``run_bag`` -> RunRecord.
 
-``launch/experiment.launch`` (reactive.launch plus the experiments' overrides) is started as a
+``launch/reactive.launch`` (with the experiments' arguments) is started as a
 subprocess on a private ROS master (a free port of its own), so runs never see each other or a
 user's master. This process records /event, /state, the controller's commands, the targets,
 the gripper TCP (forward kinematics of /joint_states, the motion library's PandaRobot) and
@@ -153,10 +153,11 @@ def run_bag(
     profile: str = "thesis",
     rate: float = 1.0,
     reactive_thr: float | None = None,
+    predict: bool = False,
     config: Config | None = None,
     log: str | Path | None = None,
 ) -> RunRecord:
-    """Play ``bag`` through experiment.launch and return what the graph did (once per process)."""
+    """Play ``bag`` through reactive.launch and return what the graph did (once per process)."""
     cfg = config or config_mod.load()
     ev = cfg.evaluation
     bag = Path(bag).resolve()
@@ -171,7 +172,7 @@ def run_bag(
             scene=scene,
             strategy=strategy,
             occlusion=occlusion,
-            predict=False,
+            predict=predict,
             mode=mode,
             profile=profile,
             rate=rate,
@@ -189,13 +190,14 @@ def run_bag(
         f"mode:={mode}",
         f"profile:={profile}",
         f"rate:={rate}",
+        f"predict:={str(predict).lower()}",
     ]
     if reactive_thr is not None:
         args.append(f"reactive_thr:={reactive_thr}")
     out = open(log, "w") if log else subprocess.DEVNULL  # noqa: SIM115 (closed below)
     began = time.monotonic()
     launch = subprocess.Popen(
-        ["roslaunch", "-p", str(port), "handover", "experiment.launch", *args],
+        ["roslaunch", "-p", str(port), "handover", "reactive.launch", *args],
         stdout=out,
         stderr=subprocess.STDOUT,
         start_new_session=True,
@@ -248,9 +250,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--profile", choices=("fast", "thesis"), default="thesis")
     p.add_argument("--rate", type=float, default=1.0)
     p.add_argument("--reactive-thr", type=float)
+    p.add_argument("--predict", action="store_true", help="the pose planner's Kalman prediction (issue 9)")
     p.add_argument("--log", type=Path, help="roslaunch's output goes here")
     a = p.parse_args(argv)
-    record = run_bag(a.bag, a.strategy, a.occlusion, a.mode, a.profile, a.rate, a.reactive_thr, log=a.log)
+    record = run_bag(a.bag, a.strategy, a.occlusion, a.mode, a.profile, a.rate, a.reactive_thr, a.predict, log=a.log)
     record.save(a.output)  # also a run cut short: meta.ended says so, and the report counts them
     return 0
 
