@@ -58,7 +58,11 @@ class SimControllerNode:
         msg.name = list(ARM_JOINTS + FINGER_JOINTS)
         msg.position = [*q.tolist(), finger, finger]
         msg.velocity = [*v.tolist(), 0.0, 0.0]
-        self.pub.publish(msg)
+        try:
+            self.pub.publish(msg)
+        except rospy.ROSException:
+            if not rospy.is_shutdown():
+                raise  # only a tick racing the shutdown (publisher already closed) is expected
 
 
 def main() -> None:
