@@ -19,8 +19,23 @@ echo "== lint: ruff, catkin_lint"
 ruff check --quiet src nodes test scripts; record ruff $?
 catkin_lint -q -W2 --strict build/src/handover 2>&1 | grep -v "rosdep"; record catkin_lint "${PIPESTATUS[0]}"
 
-echo "== library tests (pytest)"
-python3 -m pytest -q --junitxml="$RESULTS/pytest.xml" test
+echo "== test bags"
+# The bags the graph tests replay are generated (seeded) and cached, keyed by what makes
+# them; see test/graph/bags.txt. An older cache is removed (bags are large).
+key=$(cat src/handover/scene/*.py src/handover/ros/make_scene_bag.py config/handover.yaml test/graph/bags.txt | sha256sum | cut -c1-12)
+export HANDOVER_BAGS="$ROOT/build/bags/test-$key"
+find "$ROOT/build/bags" -maxdepth 1 -name 'test-*' ! -name "test-$key" -exec rm -rf {} + 2>/dev/null
+mkdir -p "$HANDOVER_BAGS"
+while read -r name args; do
+  case "$name" in "" | "#"*) continue ;; esac
+  [ -f "$HANDOVER_BAGS/$name.bag" ] && continue
+  # shellcheck disable=SC2086
+  rosrun handover make_scene_bag $args -o "$HANDOVER_BAGS/$name.bag" > "$RESULTS/bag-$name.log" 2>&1 \
+    || { tail -n 20 "$RESULTS/bag-$name.log"; record "bag $name" 1; }
+done < test/graph/bags.txt
+
+echo "== pytest (the library; whole-graph runs in subprocesses)"
+HANDOVER_RESULTS="$RESULTS" python3 -m pytest -q --junitxml="$RESULTS/pytest.xml" test
 status=$?
 if [ -f "$RESULTS/pytest.xml" ]; then
   read -r t f e s < <(python3 - "$RESULTS/pytest.xml" <<'PY'
@@ -38,25 +53,12 @@ else
 fi
 
 echo "== graph tests (rostest)"
-# The bags they replay are generated (seeded) and cached, keyed by what makes them; see
-# test/graph/bags.txt. An older cache is removed (bags are large).
-key=$(cat src/handover/scene/*.py src/handover/ros/make_scene_bag.py config/handover.yaml test/graph/bags.txt | sha256sum | cut -c1-12)
-export HANDOVER_BAGS="$ROOT/build/bags/test-$key"
-find "$ROOT/build/bags" -maxdepth 1 -name 'test-*' ! -name "test-$key" -exec rm -rf {} + 2>/dev/null
-mkdir -p "$HANDOVER_BAGS"
 # A virtual screen for the rviz test; its screenshot is kept with the results.
 for display in $(seq 90 130); do [ -e "/tmp/.X$display-lock" ] || break; done
 Xvfb ":$display" -screen 0 1280x800x24 -nolisten tcp > /dev/null 2>&1 &
 xvfb=$!
 trap 'kill $xvfb 2> /dev/null' EXIT
 export DISPLAY=":$display" HANDOVER_SCREENSHOT="$RESULTS/rviz.png"
-while read -r name args; do
-  case "$name" in "" | "#"*) continue ;; esac
-  [ -f "$HANDOVER_BAGS/$name.bag" ] && continue
-  # shellcheck disable=SC2086
-  rosrun handover make_scene_bag $args -o "$HANDOVER_BAGS/$name.bag" > "$RESULTS/bag-$name.log" 2>&1 \
-    || { tail -n 20 "$RESULTS/bag-$name.log"; record "bag $name" 1; }
-done < test/graph/bags.txt
 for t in test/graph/*.test; do
   name=$(basename "$t" .test)
   log="$RESULTS/rostest-$name.log"
