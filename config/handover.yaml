@@ -152,13 +152,15 @@ motion:
     resolution: 0.02          # [rad] joint-space step at which a motion is collision-checked (with the margin)
     timeout: 0.2              # [s] RRTConnect time budget
     range: 0.5                # [rad] RRTConnect extension step
-    simplify_time: 0.01       # [s] budget of OMPL's path simplifier
     max_segment: 0.15         # [rad] waypoints are densified to this before the spline so it stays near the checked path
     seed: 11                  # [-] OMPL random seed (reproducible plans)
   timing:
     gridpoints: 40            # [count] TOPP-RA grid points per path (more: closer to the limits, slower)
     sample_period: 0.02       # [s] spacing of the JointTrajectory points sent
     stop_min_speed: 0.001     # [rad/s] joint speeds below this count as standing still (no stop segment)
+    rescale_rounds: 4         # [count] uniform slow-downs tried when TOPP-RA's samples break a limit between its grid points
+    rescale_margin: 0.002     # [fraction] extra slow-down per rescaling, so that resampling cannot land a hair over the limit
+    command_lead: 0.06        # [s] a command starts this far after it is computed, from the commanded state then (covers planning + transport)
   gripper:
     open_width: 0.04          # [m] finger opening (each finger) before a grasp
     closed_width: 0.0         # [m] finger opening commanded to close the hand

@@ -40,7 +40,7 @@ class Watched:
 
         def checked(actions):
             if actions.stop:
-                self.checker.check(None, self.loop.now)
+                self.checker.check(None, self.loop.now, self.loop.now)
             if actions.trajectory is not None:
                 self.checker.check(actions.trajectory, self.loop.now)
             apply(actions)

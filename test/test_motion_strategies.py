@@ -55,7 +55,7 @@ class Loop:
             self.sim.command(None, self.now, self.now)
             self.commands.append(None)
         if actions.trajectory is not None:
-            assert self.sim.command(actions.trajectory, self.now, self.now) is None, "controller refused a command"
+            assert self.sim.command(actions.trajectory, actions.start, self.now) is None, "controller refused a command"
             self.commands.append(actions.trajectory)
         if actions.gripper is not None:
             self.sim.grip(actions.gripper, self.now)

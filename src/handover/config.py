@@ -232,7 +232,6 @@ class PlannerConfig:
     resolution: float
     timeout: float
     range: float
-    simplify_time: float
     max_segment: float
     seed: int
 
@@ -244,6 +243,9 @@ class TimingConfig:
     gridpoints: int
     sample_period: float
     stop_min_speed: float
+    rescale_rounds: int
+    rescale_margin: float
+    command_lead: float
 
 
 @dataclasses.dataclass(frozen=True)

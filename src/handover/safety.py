@@ -4,8 +4,10 @@
 controller would receive it: joint positions inside the Panda's range, velocities and
 accelerations within the selected profile's limits (SPEC 8) and, where a command replaces a
 running one, no jump in position or velocity at the switch (a jump is an infinite
-acceleration). :func:`stop_time` measures, from joint-state velocities, how long the arm took
-to stand still after an instant it had to stop at.
+acceleration). The switch is where the controller makes it: at the command's stamp, or at its
+arrival when it comes after its stamp (the running command has moved on by then).
+:func:`stop_time` measures, from joint-state velocities, how long the arm took to stand still
+after an instant it had to stop at.
 """
 
 from __future__ import annotations
@@ -30,26 +32,30 @@ class CommandChecker:
         self._running: Trajectory | None = None
         self._start = 0.0
 
-    def check(self, traj: Trajectory | None, start: float) -> list[str]:
-        """Judge one command starting at ``start`` [s]; None is the empty (stop) command."""
+    def check(self, traj: Trajectory | None, start: float, received: float | None = None) -> list[str]:
+        """Judge one command starting at ``start`` [s] and arriving at ``received`` [s] (default:
+        in time); None is the empty (stop) command, which takes effect on arrival."""
         self.commands += 1
         found: list[str] = []
+        switch = start if received is None else max(start, received)
         if traj is None:
             if self._running is not None:  # the controller brakes within the limits by itself
-                q, v = self._running.sample(start - self._start)
-                self._running, self._start = stop_trajectory(q, v, self.limits, self.m.timing), start
+                q, v = self._running.sample(switch - self._start)
+                self._running, self._start = stop_trajectory(q, v, self.limits, self.m.timing), switch
             self.violations += found
             return found
         found += self._inside(traj, start)
         if self._running is not None:
-            q, v = self._running.sample(start - self._start)
-            gap = np.max(np.abs(traj.positions[0] - q))
+            q, v = self._running.sample(switch - self._start)
+            q_new, v_new = traj.sample(switch - start)
+            gap = np.max(np.abs(q_new - q))
             if gap > self.m.sim.start_tolerance:
                 found.append(f"t={start:.3f}: starts {gap:.3f} rad from the running command")
-            jump = np.abs(traj.velocities[0] - v) / self.limits.acceleration
+            jump = np.abs(v_new - v) / self.limits.acceleration
             if np.max(jump) > self.m.timing.sample_period * (1 + self.tol):
-                step = np.max(np.abs(traj.velocities[0] - v))
-                found.append(f"t={start:.3f}: velocity jumps by {step:.3f} rad/s at the switch")
+                step = np.max(np.abs(v_new - v))
+                late = f" ({switch - start:.3f} s after its start)" if switch > start else ""
+                found.append(f"t={start:.3f}: velocity jumps by {step:.3f} rad/s at the switch{late}")
         self._running, self._start = traj, start
         self.violations += found
         return found

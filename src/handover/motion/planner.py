@@ -4,6 +4,11 @@ With only the desk and the hand's keep-out in the world the straight joint segme
 almost always and costs a millisecond to check, so RRTConnect (plus OMPL's simplifier) runs
 only for the rare detour. Every check uses the robot's inflated geometry; the path is then
 densified so that the spline TOP-RA fits through it stays close to what was checked.
+
+Plans are reproducible where OMPL lets them be: its random seed can be set once per process
+(``planner.seed``, before the first random number), and the simplifier runs to convergence
+instead of against a wall-clock budget, so the same process asked the same questions gets the
+same paths whatever the machine's load.
 """
 
 from __future__ import annotations
@@ -75,8 +80,8 @@ class JointPlanner:
         solved = self.setup.solve(self.cfg.timeout)
         if not solved or not self.setup.haveExactSolutionPath():
             raise PlanningError(f"RRTConnect found no path in {self.cfg.timeout:.2f} s")
-        self.setup.simplifySolution(self.cfg.simplify_time)
         path = self.setup.getSolutionPath()
+        self.setup.getPathSimplifier().simplifyMax(path)
         waypoints = np.array([self._array(path.getState(i)) for i in range(path.getStateCount())])
         return densify(waypoints, self.cfg.max_segment)
 

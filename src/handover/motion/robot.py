@@ -89,7 +89,6 @@ class PandaRobot:
         self._planning = self._geometry_data(cfg.collision.margin)
         self._exact = self._geometry_data(0.0)
         self.set_keepout(None)
-        self._rng = np.random.default_rng(cfg.ik.seed)
 
     # -- collision world -------------------------------------------------------------------
     def _add_world(self, cfg: MotionConfig) -> None:
@@ -152,15 +151,18 @@ class PandaRobot:
 
         The seed (the current joints) is tried first so that a replan keeps the arm's branch;
         only when it fails are random restarts tried, and of the solutions they find the one
-        nearest the seed wins. None when no attempt converges.
+        nearest the seed wins. None when no attempt converges. The restarts are drawn afresh
+        from ``ik.seed`` on every call: the same question gets the same answer, whatever was
+        asked before (a replay, or a test that fails, can be reproduced).
         """
         goal = pin.SE3(np.asarray(target, dtype=float))
         q = self._solve(goal, np.asarray(seed, dtype=float))
         if q is not None:
             return q
         found = []
+        rng = np.random.default_rng(self.cfg.ik.seed)
         for _ in range(self.cfg.ik.restarts):
-            q = self._solve(goal, self._rng.uniform(self.lower, self.upper))
+            q = self._solve(goal, rng.uniform(self.lower, self.upper))
             if q is not None:
                 found.append(q)
         if not found:

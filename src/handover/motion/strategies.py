@@ -21,6 +21,16 @@ End of a grasp: target_reached -> stop, close the hand, wait ``close_time``, go 
 begins by itself. In keep_reaching mode target_reached does not grasp: the arm stays and the
 next target (TRACKING again) moves it on.
 
+Trajectory switches (issues 5, 8): a command reaches the controller only after it has been
+planned and sent, and the controller splices it in at its stamp, or when it arrives if that is
+later. A command stamped with the time planning began would be spliced in late, where the
+running command has moved on (the stop segment brakes while the running command may still
+accelerate: up to 2 x the acceleration limit x the delay of velocity jump, 0.27 rad/s
+measured). So every command starts ``timing.command_lead`` after it is computed, from the
+state the running command will be in then; until that instant the controller keeps playing
+the running one. The state planned from is always the commanded one (held at the end of the
+last command), never a joint state that may be a few ticks old.
+
 Watchdogs (issue 8): stale joint states stop the arm with an empty command (the controller
 brakes; nothing is known to plan from). Stale perception (no box for
 ``watchdog.perception_timeout`` while MOVING) or no camera frame (``watchdog.frame_timeout``
@@ -60,7 +70,8 @@ class Mode(enum.Enum):
 class Actions:
     """What the node must do after one call: send, publish, command, log."""
 
-    trajectory: Trajectory | None = None  # replaces the running one; starts at the call's `now`
+    trajectory: Trajectory | None = None  # replaces the running one from `start` on
+    start: float = 0.0  # [s] when `trajectory` starts (the stamp of the command)
     stop: bool = False  # send an empty trajectory: the controller stops by itself
     events: list[Event] = field(default_factory=list)
     gripper: float | None = None  # finger width [m] to command
@@ -127,17 +138,16 @@ class MotionPolicy:
     # -- the periodic check (Algorithms 4 and 12, the watchdog, the grasp sequence) --------
     def on_tick(self, now: float) -> Actions:
         out = Actions()
+        running = self.moving(now)
         if not self.fresh(now):
-            if self._traj is not None or self.mode is not Mode.NONE:
+            if running or self.mode is not Mode.NONE:
                 out.stop = True
                 out.warnings.append("joint states missing or stale: stopping the arm")
-                self._traj, self.mode = None, Mode.NONE
+                self.mode = Mode.NONE
+            self._traj = None  # the controller brakes by itself: what it commands is not known
             return out
         if self._perception_watchdog(now, out):
             return out
-        running = self._traj is not None and now < self._traj_start + self._traj.duration
-        if not running:
-            self._traj = None
         if self.mode is Mode.TO_TARGET and self.state in (State.MOVING, State.REACHING):
             self._check_target(now, out)
         elif self.mode is Mode.GRASPING and now >= self._grasp_until:
@@ -162,7 +172,7 @@ class MotionPolicy:
         True when this tick is spent (stopped or still holding)."""
         why = self.stale_perception(now)
         if why is not None and self.mode is Mode.TO_TARGET:
-            out.trajectory = self._send(self.planner.stop(*self.current(now)), now)
+            self._send(out, self.planner.stop(*self.current(self._switch(now))), self._switch(now))
             out.events.append(Event.PERCEPTION_STALE)
             out.warnings.append(why + ": stopping the arm")
             self.mode = Mode.HELD
@@ -184,7 +194,7 @@ class MotionPolicy:
         if self.cfg.fsm.keep_reaching:
             self.mode = Mode.NONE
             return
-        out.trajectory = self._send(self.planner.stop(*self.current(now)), now)
+        self._send(out, self.planner.stop(*self.current(self._switch(now))), self._switch(now))
         out.gripper = self._gripper(False)
         self.mode, self._grasp_until = Mode.GRASPING, now + self.m.gripper.close_time
 
@@ -205,16 +215,25 @@ class MotionPolicy:
         """Joint states exist and are recent: the only condition under which the arm may move."""
         return self._q is not None and now - self._stamp <= self.m.joint_state_timeout
 
-    def current(self, now: float) -> tuple[np.ndarray, np.ndarray]:
-        """Where the arm is and how it moves: the commanded state while a trajectory runs
-        (what the controller tracks), else the measured joints."""
-        if self._traj is not None and now < self._traj_start + self._traj.duration:
-            return self._traj.sample(now - self._traj_start)
+    def current(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """The commanded joint positions and velocities at ``t`` (what the controller tracks,
+        held at the end of the last command); the measured joints only when nothing commanded
+        is known (before the first command, after an empty stop)."""
+        if self._traj is not None:
+            return self._traj.sample(t - self._traj_start)
         return self._q.copy(), self._v.copy()
 
-    def _send(self, traj: Trajectory, now: float) -> Trajectory:
-        self._traj, self._traj_start = traj, now
-        return traj
+    def moving(self, now: float) -> bool:
+        """A command is still being played (or about to start)."""
+        return self._traj is not None and now < self._traj_start + self._traj.duration
+
+    def _switch(self, now: float) -> float:
+        """When a command computed at ``now`` takes over (``timing.command_lead`` later)."""
+        return now + self.m.timing.command_lead
+
+    def _send(self, out: Actions, traj: Trajectory, start: float) -> None:
+        self._traj, self._traj_start = traj, start
+        out.trajectory, out.start = traj, start
 
     def _gripper(self, open_: bool) -> float | None:
         """The width to command, or None when the hand is already there."""
@@ -228,15 +247,16 @@ class MotionPolicy:
         """Plan from the current state to ``target`` (4x4) or home; on failure stop, log, report."""
         if not self.fresh(now):
             return self._fail(now, out, "no fresh joint states: not planning from a guess")
-        q, v = self.current(now)
+        start = self._switch(now)
+        q, v = self.current(start)
         try:
             traj = self.planner.to_joints(q, v, self.robot.home) if home else self.planner.to_pose(q, v, target)
         except PlanningError as err:
-            if self._traj is not None:
-                out.trajectory = self._send(self.planner.stop(q, v), now)
+            if self.moving(now):
+                self._send(out, self.planner.stop(q, v), start)
             self.mode = Mode.NONE
             return self._fail(now, out, f"cannot plan {'home' if home else 'to the target'}: {err}")
-        out.trajectory = self._send(traj, now)
+        self._send(out, traj, start)
         self.mode = mode
         if mode is Mode.TO_TARGET:
             self.target, self._near_sent, self._started_seq = target, False, self._state_seq

@@ -104,13 +104,44 @@ def time_parameterize(path: np.ndarray, limits: Limits, cfg: TimingConfig) -> Tr
     timed = instance.compute_trajectory(0.0, 0.0)
     if timed is None:
         raise RuntimeError("TOPP-RA found no time parameterisation")
-    n = max(2, math.ceil(timed.duration / cfg.sample_period) + 1)
-    ts = np.linspace(0.0, timed.duration, n)
-    positions = timed(ts)
+    # TOPP-RA keeps the limits at its grid points only: between them the curvature of a detour's
+    # spline pushes a joint's acceleration past its limit (up to 1.08x measured). Slowing the
+    # whole motion down uniformly by k (velocities / k, accelerations / k^2) brings every
+    # sample sent back inside; a straight segment has no curvature and needs k = 1.
+    scale = 1.0
+    for _ in range(cfg.rescale_rounds):
+        traj = _sampled(timed, path, scale, cfg.sample_period)
+        excess = _excess(traj, limits)
+        if excess <= 1.0:
+            break
+        scale *= excess * (1.0 + cfg.rescale_margin)
+    else:
+        raise RuntimeError(f"the timed path stays {excess:.3f}x beyond the limits after rescaling")
+    return traj
+
+
+def _sampled(timed, path: np.ndarray, scale: float, period: float) -> Trajectory:
+    """TOPP-RA's trajectory slowed down by ``scale``, sampled every ``period`` at most."""
+    duration = timed.duration * scale
+    ts = np.linspace(0.0, duration, max(2, math.ceil(duration / period) + 1))
+    s = ts / scale
+    positions = timed(s)
     positions[0], positions[-1] = path[0], path[-1]
-    velocities = timed(ts, 1)
+    velocities = timed(s, 1) / scale
     velocities[0] = velocities[-1] = 0.0
-    return Trajectory(ts, positions, velocities, timed(ts, 2))
+    return Trajectory(ts, positions, velocities, timed(s, 2) / scale**2)
+
+
+def _excess(traj: Trajectory, limits: Limits) -> float:
+    """The time scaling still needed for ``traj`` to keep ``limits``: 1 when it does.
+
+    Accelerations count both as sampled and as the velocity change between samples (what the
+    controller, and the command checker, see); both shrink with the square of the scaling.
+    """
+    dv = np.diff(traj.velocities, axis=0) / np.diff(traj.times)[:, None]
+    speed = np.max(np.abs(traj.velocities) / limits.velocity)
+    accel = max(np.max(np.abs(dv) / limits.acceleration), np.max(np.abs(traj.accelerations) / limits.acceleration))
+    return max(1.0, float(speed), math.sqrt(float(accel)))
 
 
 def hold(q: np.ndarray) -> Trajectory:

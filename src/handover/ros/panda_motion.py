@@ -155,7 +155,12 @@ class PandaMotionNode:
             stop.header.stamp = stamp
             self.command_pub.publish(stop)
         if actions.trajectory is not None:
-            self.command_pub.publish(trajectory_to_msg(actions.trajectory, ARM_JOINTS, stamp))
+            late = rospy.get_time() - actions.start
+            if late > 0:  # the controller splices it in on arrival, where the running command has moved on
+                rospy.logwarn_throttle(self.warn_period, "panda_motion: a command went out %.3f s after its start: "
+                                       "raise motion.timing.command_lead", late)
+            msg = trajectory_to_msg(actions.trajectory, ARM_JOINTS, rospy.Time.from_sec(actions.start))
+            self.command_pub.publish(msg)
         if actions.gripper is not None:
             self.gripper_pub.publish(Float64(actions.gripper))
         for event in actions.events:
