@@ -23,6 +23,9 @@ from handover.evaluation.metrics import evaluate
 from handover.evaluation.record import RunRecord
 
 BAG = "N_ball_rest10_s1.bag"
+# Half speed in sim time: this judges behaviour, not speed, and must not depend on how busy the
+# 2-core machine is (the experiments measure at 1.0 and report the load).
+RATE = 0.5
 
 pytestmark = pytest.mark.skipif(shutil.which("roslaunch") is None, reason="needs the workspace: source build/env.sh")
 
@@ -40,8 +43,9 @@ def bag(tmp_path_factory) -> Path:
 def _run(bag: Path, strategy: str, out: Path) -> RunRecord:
     record = out / f"{strategy}.json"
     cmd = [sys.executable, "-m", "handover.ros.run", str(bag), "-o", str(record), "--strategy", strategy,
-           "--occlusion", "--mode", "keep_reaching", "--profile", "fast", "--log", str(out / f"{strategy}.log")]
-    done = subprocess.run(["timeout", "300", *cmd], capture_output=True, text=True)
+           "--occlusion", "--mode", "keep_reaching", "--profile", "fast", "--rate", str(RATE),
+           "--log", str(out / f"{strategy}.log")]
+    done = subprocess.run(["timeout", "400", *cmd], capture_output=True, text=True)
     assert record.exists(), done.stdout + done.stderr
     return RunRecord.load(record)
 
