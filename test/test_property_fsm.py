@@ -8,6 +8,8 @@ come only from the policy, as in the graph. Whatever the sequence:
 - the FSM is never MOVING while the policy has no target;
 - no command (trajectory, stop, gripper) goes out while STOPPED;
 - every command keeps the joint, velocity and acceleration limits (the command checker).
+The examples are fixed (test/conftest.py's ci profile: 100 of them), and so are the plans: IK
+restarts and OMPL are seeded, and nothing depends on the wall clock.
 """
 
 from __future__ import annotations
@@ -69,7 +71,7 @@ def planner() -> MotionPlanner:
 
 
 @pytest.mark.parametrize("strategy", ["reactive", "baseline"])
-@settings(max_examples=60, deadline=None, database=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])  # examples: test/conftest.py
 @given(sequence=ops, reaching=st.booleans(), keep_reaching=st.booleans())
 def test_random_sequences_stay_inside_spec(planner, strategy, sequence, reaching, keep_reaching):
     w = Watched(planner, strategy=strategy)

@@ -1,0 +1,161 @@
+"""Trajectory switches keep the limits (issues 5 and 8): one test per root cause found.
+
+- TOPP-RA keeps the limits at its grid points only; a detour's curved spline broke the
+  acceleration limit between them (up to 1.24x on these paths before the rescaling).
+- A command computed at ``now`` reaches the controller later; stamped ``now`` it was spliced in
+  where the running command had moved on (0.27 rad/s jumps in a graph run). Commands now start
+  ``timing.command_lead`` ahead, from the commanded state then.
+- A replan after a trajectory ended started from the last joint state (a few ticks old, still
+  moving) instead of the commanded rest.
+- IK restarts drew from one generator shared by all calls: the same question got other answers.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from test_motion_strategies import BASE, DT, A, B, Loop
+
+from handover.fsm import Event, State
+from handover.motion.controller import SimulatedController
+from handover.motion.planner import MotionPlanner, densify
+from handover.motion.strategies import make_policy
+from handover.motion.timing import Limits, time_parameterize
+from handover.safety import CommandChecker
+
+M = BASE.motion
+LIMITS = Limits.from_config(M)
+SLACK = 1 + BASE.faults.limit_tolerance
+
+
+@pytest.fixture(scope="module")
+def planner() -> MotionPlanner:
+    return MotionPlanner(M)
+
+
+def checker(planner: MotionPlanner) -> CommandChecker:
+    return CommandChecker(BASE, planner.robot.lower, planner.robot.upper)
+
+
+def test_curved_paths_are_timed_inside_the_limits():
+    rng = np.random.default_rng(0)
+    home = np.asarray(M.home)
+    for _ in range(20):
+        corners = home + np.cumsum(rng.uniform(-0.5, 0.5, size=(4, 7)), axis=0)
+        corners[0] = home
+        path = densify(corners, M.planner.max_segment)
+        traj = time_parameterize(path, LIMITS, M.timing)
+        dv = np.diff(traj.velocities, axis=0) / np.diff(traj.times)[:, None]
+        assert np.max(np.abs(dv) / LIMITS.acceleration) <= 1.0
+        assert np.max(np.abs(traj.accelerations) / LIMITS.acceleration) <= 1.0
+        assert np.max(np.abs(traj.velocities) / LIMITS.velocity) <= 1.0
+        assert np.max(np.diff(traj.times)) <= M.timing.sample_period + 1e-12
+        np.testing.assert_array_equal(traj.positions[[0, -1]], path[[0, -1]])
+
+
+def test_a_straight_segment_is_not_slowed_down():
+    """The rescaling only slows what breaks a limit: a line reaches a limit somewhere."""
+    home = np.asarray(M.home)
+    traj = time_parameterize(np.array([home, home + 0.4]), LIMITS, M.timing)
+    dv = np.diff(traj.velocities, axis=0) / np.diff(traj.times)[:, None]
+    reached = max(np.max(np.abs(traj.velocities) / LIMITS.velocity), np.max(np.abs(dv) / LIMITS.acceleration))
+    assert reached > 0.97
+
+
+def test_replans_along_a_running_trajectory_continue_it(planner):
+    first = planner.to_pose(np.asarray(M.home), np.zeros(7), A)
+    for t in np.linspace(0.05, first.duration - 0.05, 15):
+        q, v = first.sample(t)
+        replan = planner.to_pose(q, v, B)
+        np.testing.assert_allclose(replan.positions[0], q, atol=1e-12)
+        np.testing.assert_allclose(replan.velocities[0], v, atol=1e-12)
+        c = checker(planner)
+        c.check(first, 0.0)
+        assert c.check(replan, t) == [], f"replan at t={t:.2f} s"
+
+
+def test_the_checker_switches_a_late_command_on_arrival(planner):
+    """Stamped at 0.3 s but arriving 50 ms later, the stop segment meets an arm that went on
+    accelerating: the controller would jump."""
+    first = planner.to_pose(np.asarray(M.home), np.zeros(7), A)
+    replan = planner.to_pose(*first.sample(0.3), B)
+    on_time, late = checker(planner), checker(planner)
+    on_time.check(first, 0.0)
+    late.check(first, 0.0)
+    assert on_time.check(replan, 0.3, received=0.29) == []
+    assert any("velocity jumps" in v for v in late.check(replan, 0.3, received=0.35))
+
+
+def test_the_controller_plays_the_running_command_until_the_new_one_starts(planner):
+    sim = SimulatedController(M)
+    first = planner.to_pose(np.asarray(M.home), np.zeros(7), A)
+    assert sim.command(first, 0.0, 0.0) is None
+    replan = planner.to_pose(*first.sample(0.36), B)
+    assert sim.command(replan, 0.36, 0.31) is None  # computed and sent ahead of its start
+    np.testing.assert_allclose(sim.state(0.34)[1], first.sample(0.34)[1])
+    np.testing.assert_allclose(sim.state(0.40)[1], replan.sample(0.04)[1])
+
+
+class LateLoop(Loop):
+    """Commands reach the controller ``delay`` after they were computed (planning, transport)."""
+
+    delay = 0.7 * M.timing.command_lead
+
+    def __init__(self, planner):
+        self.queue: list = []
+        self.velocities: list[np.ndarray] = []
+        super().__init__(planner)
+
+    def apply(self, actions) -> None:
+        if actions.trajectory is not None:
+            self.queue.append((self.now + self.delay, actions.trajectory, actions.start))
+            actions.trajectory = None
+        super().apply(actions)
+
+    def run(self, seconds: float, until: str | None = None) -> None:
+        for _ in range(round(seconds / DT)):
+            for item in [i for i in self.queue if i[0] <= self.now + DT]:
+                self.queue.remove(item)
+                assert self.sim.command(item[1], item[2], item[0]) is None, "controller refused a command"
+            super().run(DT)
+            self.velocities.append(self.sim.state(self.now)[1])
+
+
+def test_late_delivery_gives_the_arm_no_velocity_jump(planner):
+    loop = LateLoop(planner)
+    loop.target(A)
+    loop.run(0.6)
+    assert loop.fsm.state is State.MOVING
+    loop.publish(Event.HAND_MOVED)
+    loop.target(B)  # replanned while moving fast
+    loop.run(1.0)
+    dv = np.abs(np.diff(np.array(loop.velocities), axis=0)) / DT
+    assert np.max(dv / LIMITS.acceleration) <= SLACK
+    assert np.max(np.abs(loop.velocities[-40])) > 0.05, "the arm should be on its way to B"
+
+
+def test_a_replan_after_the_end_starts_from_the_commanded_rest(planner):
+    """The last joint state came 0.1 s before the end, still moving (fresh enough to plan)."""
+    policy = make_policy(BASE, planner)
+    for state in (State.IDLE, State.NO_OBJECT, State.TRACKING):
+        policy.on_state(state)
+    policy.on_joint_state(np.asarray(M.home), np.zeros(7), 0.0)
+    out = policy.on_target(A, 0.0)
+    policy.on_state(State.MOVING)
+    end = out.start + out.trajectory.duration
+    q, v = out.trajectory.sample(end - 0.1 - out.start)
+    assert np.max(np.abs(v)) > 0.1
+    policy.on_joint_state(q, v, end - 0.1)
+    policy.on_state(State.TRACKING)  # hand_moved
+    again = policy.on_target(B, end + 0.05)
+    np.testing.assert_allclose(again.trajectory.velocities[0], 0.0, atol=1e-12)
+    np.testing.assert_allclose(again.trajectory.positions[0], out.trajectory.end, atol=1e-12)
+
+
+def test_ik_gives_the_same_answer_whatever_was_asked_before(planner):
+    robot = planner.robot
+    far = np.asarray(robot.upper) - 0.1  # a seed the solver cannot start from: restarts decide
+    first = robot.ik(B, far)
+    robot.ik(A, np.asarray(robot.lower) + 0.1)
+    assert first is not None
+    np.testing.assert_array_equal(robot.ik(B, far), first)
