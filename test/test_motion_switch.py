@@ -2,6 +2,8 @@
 
 - TOPP-RA keeps the limits at its grid points only; a detour's curved spline broke the
   acceleration limit between them (up to 1.24x on these paths before the rescaling).
+- Sampled evenly, TOPP-RA's piecewise-constant path acceleration made the controller's cubic
+  interpolation overshoot the acceleration limit between samples (1.08x median, 1.42x worst).
 - A command computed at ``now`` reaches the controller later; stamped ``now`` it was spliced in
   where the running command had moved on (0.27 rad/s jumps in a graph run). Commands now start
   ``timing.command_lead`` ahead, from the commanded state then.
@@ -60,6 +62,17 @@ def test_a_straight_segment_is_not_slowed_down():
     dv = np.diff(traj.velocities, axis=0) / np.diff(traj.times)[:, None]
     reached = max(np.max(np.abs(traj.velocities) / LIMITS.velocity), np.max(np.abs(dv) / LIMITS.acceleration))
     assert reached > 0.97
+
+
+def test_the_controllers_interpolation_keeps_the_acceleration_limit(planner):
+    """What the arm does between the samples (cubic Hermite, as the controller plays them)."""
+    rng = np.random.default_rng(4)
+    first = planner.to_pose(np.asarray(M.home), np.zeros(7), A)
+    replans = [planner.to_pose(*first.sample(t), B) for t in rng.uniform(0.1, first.duration, 4)]
+    for traj in [first, *replans]:
+        t = np.arange(0.0, traj.duration, 0.001)
+        v = np.array([traj.sample(x)[1] for x in t])
+        assert np.max(np.abs(np.diff(v, axis=0)) / 0.001 / LIMITS.acceleration) <= SLACK
 
 
 def test_replans_along_a_running_trajectory_continue_it(planner):

@@ -16,6 +16,7 @@ import numpy as np
 import toppra
 import toppra.algorithm
 import toppra.constraint
+import toppra.parametrizer
 
 from handover.config import MotionConfig, TimingConfig
 
@@ -95,22 +96,27 @@ def time_parameterize(path: np.ndarray, limits: Limits, cfg: TimingConfig) -> Tr
     spline = toppra.SplineInterpolator(length, path)
     vlim = np.column_stack((-limits.velocity, limits.velocity))
     alim = np.column_stack((-limits.acceleration, limits.acceleration))
+    grid = np.linspace(0.0, length[-1], cfg.gridpoints)
     instance = toppra.algorithm.TOPPRA(
         [toppra.constraint.JointVelocityConstraint(vlim), toppra.constraint.JointAccelerationConstraint(alim)],
         spline,
-        gridpoints=np.linspace(0.0, length[-1], cfg.gridpoints),
-        parametrizer="ParametrizeConstAccel",
+        gridpoints=grid,
     )
-    timed = instance.compute_trajectory(0.0, 0.0)
-    if timed is None:
+    sd = instance.compute_parameterization(0.0, 0.0)[1]
+    if sd is None:
         raise RuntimeError("TOPP-RA found no time parameterisation")
+    timed = toppra.parametrizer.ParametrizeConstAccel(spline, grid, sd)
+    # The path acceleration is constant between grid points and jumps at them: samples at those
+    # instants (and evenly between) let the controller's cubic interpolation follow the motion;
+    # evenly spaced samples alone let it overshoot the acceleration by up to 1.4x between them.
+    knots = np.concatenate(([0.0], np.cumsum(2.0 * np.diff(grid) / (sd[:-1] + sd[1:]))))
     # TOPP-RA keeps the limits at its grid points only: between them the curvature of a detour's
     # spline pushes a joint's acceleration past its limit (up to 1.08x measured). Slowing the
     # whole motion down uniformly by k (velocities / k, accelerations / k^2) brings every
     # sample sent back inside; a straight segment has no curvature and needs k = 1.
     scale = 1.0
     for _ in range(cfg.rescale_rounds):
-        traj = _sampled(timed, path, scale, cfg.sample_period)
+        traj = _sampled(timed, path, knots * scale, scale, cfg.sample_period)
         excess = _excess(traj, limits)
         if excess <= 1.0:
             break
@@ -120,11 +126,13 @@ def time_parameterize(path: np.ndarray, limits: Limits, cfg: TimingConfig) -> Tr
     return traj
 
 
-def _sampled(timed, path: np.ndarray, scale: float, period: float) -> Trajectory:
-    """TOPP-RA's trajectory slowed down by ``scale``, sampled every ``period`` at most."""
-    duration = timed.duration * scale
-    ts = np.linspace(0.0, duration, max(2, math.ceil(duration / period) + 1))
-    s = ts / scale
+def _sampled(timed, path: np.ndarray, knots: np.ndarray, scale: float, period: float) -> Trajectory:
+    """TOPP-RA's trajectory slowed down by ``scale``, sampled at every knot [s] (the grid points'
+    times) and evenly between them, every ``period`` at most."""
+    spans = zip(knots[:-1], knots[1:], strict=True)
+    pieces = [np.linspace(a, b, max(1, math.ceil((b - a) / period)) + 1)[1:] for a, b in spans]
+    ts = np.concatenate([[0.0], *pieces])
+    s = np.minimum(ts / scale, timed.duration)
     positions = timed(s)
     positions[0], positions[-1] = path[0], path[-1]
     velocities = timed(s, 1) / scale
