@@ -8,7 +8,8 @@
   where the running command had moved on (0.27 rad/s jumps in a graph run). Commands now start
   ``timing.command_lead`` ahead, from the commanded state then.
 - A replan after a trajectory ended started from the last joint state (a few ticks old, still
-  moving) instead of the commanded rest.
+  moving) instead of the commanded rest; after an empty stop, from a joint state the braking
+  controller had left behind by the command's start.
 - IK restarts drew from one generator shared by all calls: the same question got other answers.
 """
 
@@ -110,11 +111,11 @@ def test_the_controller_plays_the_running_command_until_the_new_one_starts(plann
 
 
 class LateLoop(Loop):
-    """Commands reach the controller ``delay`` after they were computed (planning, transport)."""
+    """Commands reach the controller ``delay`` after they were computed (planning, transport);
+    the controller's velocity is recorded every tick."""
 
-    delay = 0.7 * M.timing.command_lead
-
-    def __init__(self, planner):
+    def __init__(self, planner, delay: float = 0.7 * M.timing.command_lead):
+        self.delay = delay
         self.queue: list = []
         self.velocities: list[np.ndarray] = []
         super().__init__(planner)
@@ -145,6 +146,26 @@ def test_late_delivery_gives_the_arm_no_velocity_jump(planner):
     dv = np.abs(np.diff(np.array(loop.velocities), axis=0)) / DT
     assert np.max(dv / LIMITS.acceleration) <= SLACK
     assert np.max(np.abs(loop.velocities[-40])) > 0.05, "the arm should be on its way to B"
+
+
+def test_a_replan_while_the_controller_brakes_by_itself_continues_the_braking(planner):
+    """Joint states stop mid-motion (empty stop: the controller brakes on its own), come back
+    while it still brakes, and a new target arrives."""
+    loop = LateLoop(planner, delay=0.0)
+    loop.target(A)
+    loop.run(0.5)
+    loop.joint_states = False
+    loop.run(M.joint_state_timeout + 0.05)
+    assert loop.commands[-1] is None, "stale joint states must stop the arm"
+    loop.joint_states = True
+    loop.run(0.03)
+    assert np.max(np.abs(loop.velocities[-1])) > 0.05, "the arm should still be braking"
+    loop.publish(Event.HAND_MOVED)
+    loop.target(B)
+    assert loop.queue, "a new command toward B"
+    loop.run(0.5)
+    dv = np.abs(np.diff(np.array(loop.velocities), axis=0)) / DT
+    assert np.max(dv / LIMITS.acceleration) <= SLACK
 
 
 def test_a_replan_after_the_end_starts_from_the_commanded_rest(planner):

@@ -217,11 +217,12 @@ class MotionPolicy:
 
     def current(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """The commanded joint positions and velocities at ``t`` (what the controller tracks,
-        held at the end of the last command); the measured joints only when nothing commanded
-        is known (before the first command, after an empty stop)."""
+        held at the end of the last command). When nothing commanded is known (before the first
+        command, after an empty stop) the controller is at rest or braking by itself: the
+        measured joints, carried on along that braking to ``t``."""
         if self._traj is not None:
             return self._traj.sample(t - self._traj_start)
-        return self._q.copy(), self._v.copy()
+        return self.planner.stop(self._q, self._v).sample(t - self._stamp)
 
     def moving(self, now: float) -> bool:
         """A command is still being played (or about to start)."""
