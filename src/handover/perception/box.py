@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import open3d as o3d  # at import, not on the first frame: it takes ~1 s under load
 
 from handover.camera import Intrinsics, cube_roi
 from handover.config import BoxConfig
@@ -49,8 +50,6 @@ def object_points(object_depth: np.ndarray, intr: Intrinsics, hand_pose: np.ndar
 
 def oriented_box(points: np.ndarray, hand_pose: np.ndarray, cfg: BoxConfig) -> Box:
     """SPEC 4's box of the object points on the palm plane (through hand_pose, normal its z)."""
-    import open3d as o3d
-
     if len(points) < cfg.min_points:
         raise PerceptionError(f"{len(points)} object points, fewer than {cfg.min_points}")
     cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(points, dtype=float)))

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Protocol
 
 import numpy as np
+import open3d as o3d  # at import, not on the first frame: it takes ~1 s under load
 
 from handover.camera import Intrinsics
 from handover.config import PACKAGE_ROOT, ExtractorConfig, HandsConfig
@@ -25,6 +26,7 @@ from handover.fsm import Event, State
 from handover.perception import EventOnce, PerceptionError
 
 DEFAULT_MODEL = PACKAGE_ROOT / "build" / "models" / "hand_landmarker.task"
+WARM_UP_SIDE = 192  # [px] the blank warm-up frame: the palm detector's input size (any size would do)
 
 
 @dataclass(frozen=True)
@@ -68,8 +70,6 @@ def _ransac_plane(
     points: np.ndarray, threshold: float, iterations: int, min_inliers: int
 ) -> tuple[np.ndarray, np.ndarray] | None:
     """Open3D RANSAC plane, refitted by least squares on its inliers; None with too few."""
-    import open3d as o3d
-
     if len(points) < max(min_inliers, 3):
         return None
     cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
@@ -226,6 +226,12 @@ class MediaPipeHandDetector:
             min_tracking_confidence=self._cfg.min_tracking_confidence,
         )
         return vision.HandLandmarker.create_from_options(options)
+
+    def warm_up(self) -> None:
+        """Load the model and run it once on a blank frame (stamp 0, before any camera's): the
+        first frame otherwise takes ~0.5 s (import, model load, XNNPACK set-up), and a node that
+        does it on its first camera frame loses a second of frames at 30 Hz."""
+        self.detect(np.zeros((WARM_UP_SIDE, WARM_UP_SIDE, 3), dtype=np.uint8), 0.0)
 
     def detect(self, rgb: np.ndarray, stamp: float) -> Hand | None:
         import mediapipe as mp

@@ -34,6 +34,7 @@ def main() -> None:
     cfg = perception.hands
     detector = MediaPipeHandDetector(cfg)
     rospy.on_shutdown(detector.close)
+    detector.warm_up()
     presence = HandPresence(cfg.lost_frames)
     average = PalmNormalAverage(cfg.normal_window)
     state = StateListener(presence.state_changed)
