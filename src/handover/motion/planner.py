@@ -22,13 +22,9 @@ from ompl import util as ou
 
 from handover.config import MotionConfig, PlannerConfig
 from handover.motion.robot import PandaRobot
-from handover.motion.timing import Limits, Trajectory, stop_trajectory, time_parameterize
+from handover.motion.timing import Limits, PlanningError, Trajectory, stop_trajectory, time_parameterize
 
 _seeded: list[int] = []
-
-
-class PlanningError(RuntimeError):
-    """No collision-free joint path between the two states (the message says why)."""
 
 
 class JointPlanner:

@@ -20,6 +20,11 @@ import toppra.parametrizer
 
 from handover.config import MotionConfig, TimingConfig
 
+
+class PlanningError(RuntimeError):
+    """No collision-free joint path, or no timing of it within the limits (the message says why):
+    the strategies turn it into a log line, motion_failed and no motion."""
+
 toppra.setup_logging("WARNING")
 
 
@@ -104,7 +109,7 @@ def time_parameterize(path: np.ndarray, limits: Limits, cfg: TimingConfig) -> Tr
     )
     sd = instance.compute_parameterization(0.0, 0.0)[1]
     if sd is None:
-        raise RuntimeError("TOPP-RA found no time parameterisation")
+        raise PlanningError("TOPP-RA found no time parameterisation")
     timed = toppra.parametrizer.ParametrizeConstAccel(spline, grid, sd)
     # The path acceleration is constant between grid points and jumps at them: samples at those
     # instants (and evenly between) let the controller's cubic interpolation follow the motion;
@@ -122,7 +127,7 @@ def time_parameterize(path: np.ndarray, limits: Limits, cfg: TimingConfig) -> Tr
             break
         scale *= excess * (1.0 + cfg.rescale_margin)
     else:
-        raise RuntimeError(f"the timed path stays {excess:.3f}x beyond the limits after rescaling")
+        raise PlanningError(f"the timed path stays {excess:.3f}x beyond the limits after rescaling")
     return traj
 
 
