@@ -13,6 +13,7 @@
   <arg name="predict" default="false" doc="pose_planner aims at the Kalman-filtered hand predicted ahead and bridges short perception gaps"/>
   <arg name="reactive_thr" default="" doc="[m] override of perception.target.reactive_thr (the threshold sweep); empty = the config's"/>
   <arg name="joint_states" default="/joint_states" doc="where the robot's joint states come from (sim:=false: franka_ros's)"/>
+  <arg name="camera_prefix" default="" doc="the bag's camera topics and /tf_static go out under this prefix (a filter node in between, e.g. the fault injector)"/>
   <arg name="camera_topics" default="/camera/color/image_raw /camera/aligned_depth_to_color/image_raw /camera/aligned_depth_to_color/camera_info /tf_static"
        doc="the bag topics the graph reads (the ground truth in a generated bag is for the evaluator only)"/>
 
@@ -33,7 +34,12 @@
 
   <!-- The camera: a bag, or the live driver plus the lab's static frames (SPEC 7). -->
   <node if="$(eval bag != '')" pkg="rosbag" type="play" name="player" required="true"
-        args="--clock --hz 250 --wait-for-subscribers -d 1 -r $(arg rate) $(arg bag) --topics $(arg camera_topics)"/>
+        args="--clock --hz 250 --wait-for-subscribers -d 1 -r $(arg rate) $(arg bag) --topics $(arg camera_topics)">
+    <remap from="/camera/color/image_raw" to="$(arg camera_prefix)/camera/color/image_raw"/>
+    <remap from="/camera/aligned_depth_to_color/image_raw" to="$(arg camera_prefix)/camera/aligned_depth_to_color/image_raw"/>
+    <remap from="/camera/aligned_depth_to_color/camera_info" to="$(arg camera_prefix)/camera/aligned_depth_to_color/camera_info"/>
+    <remap from="/tf_static" to="$(arg camera_prefix)/tf_static"/>
+  </node>
   <node unless="$(eval bag != '')" pkg="handover" type="static_frames" name="static_frames"/>
 
   <!-- Perception (SPEC 4, 5); a perception node that dies is restarted, the arm's watchdog holds meanwhile -->
