@@ -16,8 +16,8 @@ CASES=(
   "fault:=dropout duration:=0.2" "fault:=dropout duration:=1.0" "fault:=dropout duration:=3.0"
   "fault:=burst" "fault:=reorder" "fault:=depth_nan" "fault:=depth_zero" "fault:=depth_saturated"
   "fault:=encoding" "fault:=info_size" "fault:=tf_jump" "fault:=tf_gap" "fault:=second_hand"
-  "fault:=hand_leaves" "fault:= kill:=mediapipe,object_extractor" "fault:= kill:=bounding_box_compute,pose_planner"
-  "fault:= planner_failure_rate:=0.5" "fault:= planner_delay:=0.3"
+  "fault:=hand_leaves" "fault:=none kill:=mediapipe,object_extractor" "fault:=none kill:=bounding_box_compute,pose_planner"
+  "fault:=none planner_failure_rate:=0.5" "fault:=none planner_delay:=0.3"
 )
 echo "| fault | runs | passed | node exits | limit violations | worst stop time [s] | states |"
 echo "|---|---|---|---|---|---|---|"
