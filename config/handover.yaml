@@ -52,7 +52,7 @@ perception:
     max_depth: 2.0                    # [m] farther depth is not a hand on the desk
     cube_delta: 0.12                  # [m] half side of the cube around the hand reprojected to the region of interest
     topic_queue: 2                    # [messages] rospy queue per input topic: older frames are dropped, never a backlog
-    sync_queue: 10                    # [messages] message_filters queue per topic
+    sync_queue: 10                    # [messages] message_filters queue per topic: holds a frame's depth until its keypoints come (>= MediaPipe's latency x frame rate + margin; 10 = 0.33 s at 30 Hz)
     sync_slop: 0.05                   # [s] largest stamp difference message_filters pairs
   segment:
     method: depth                     # [depth|yolo] segmenter; yolo needs ultralytics and yolo_weights

@@ -46,7 +46,7 @@ class PalmPlane:
 class SegmentInput:
     """One frame's region of interest, as every segmenter sees it."""
 
-    rgb: np.ndarray  # full image, HxWx3 RGB
+    rgb: np.ndarray | None  # full image, HxWx3 RGB; None for a segmenter that uses no colour
     roi: tuple[int, int, int, int]  # u0, v0, u1, v1 (exclusive)
     keypoints: np.ndarray  # (21, 2) pixels in the full image
     plane: PalmPlane
@@ -60,6 +60,10 @@ class SegmentInput:
 
 
 class Segmenter(Protocol):
+    # whether segment() reads the colour image: object_extractor subscribes it only then (a
+    # 640x480 image fewer to receive per frame at 30 Hz)
+    uses_colour: bool
+
     def segment(self, inp: SegmentInput) -> np.ndarray:
         """Boolean object mask of the ROI's shape."""
         ...
@@ -135,6 +139,8 @@ class DepthSegmenter:
     the finger mask too (a 13 cm marker along the fingers came out 10 cm long): inside it, only
     what rises less than ``finger_height`` above the palm is taken for the finger."""
 
+    uses_colour = False
+
     def __init__(self, cfg: SegmentConfig) -> None:
         self.cfg = cfg
 
@@ -184,6 +190,8 @@ def combine_masks(
 
 class YoloSegmenter:
     """YOLOv8-seg instance masks on the ROI crop (the original's segmenter), offline weights only."""
+
+    uses_colour = True
 
     def __init__(self, cfg: SegmentConfig) -> None:
         try:
@@ -257,7 +265,10 @@ def palm_region(
     if roi is None:
         raise PerceptionError("the region of interest is outside the image")
     points, valid = roi_points(depth, intr, roi)
-    valid &= np.abs(points - position.astype(np.float32)).max(axis=-1) <= cfg.extractor.cube_delta
+    # inside the cube, one axis at a time: numpy's max over a length-3 last axis took 1.8 ms of
+    # a 640x480 frame's ROI, twice per frame (mediapipe's fused normal, object_extractor)
+    for axis in range(3):
+        valid &= np.abs(points[..., axis] - np.float32(position[axis])) <= cfg.extractor.cube_delta
     kps_roi = kps - np.array(roi[:2], dtype=float)
     plane = palm_plane(points, valid, kps_roi, normal, cfg.segment)
     return PalmRegion(position, roi, points, valid, kps_roi, plane)
@@ -288,7 +299,7 @@ def hand_plane_normal(
 
 
 def extract(
-    rgb: np.ndarray,
+    rgb: np.ndarray | None,
     depth: np.ndarray,
     keypoints: np.ndarray,
     hand_normal: np.ndarray,
@@ -296,8 +307,11 @@ def extract(
     cfg: PerceptionConfig,
     segmenter: Segmenter,
 ) -> Extraction:
-    """object_extractor's work for one synchronised frame; raises PerceptionError on bad input."""
-    if rgb.shape[:2] != depth.shape:
+    """object_extractor's work for one synchronised frame; raises PerceptionError on bad input.
+    ``rgb`` may be None when the segmenter uses no colour."""
+    if rgb is None and segmenter.uses_colour:
+        raise PerceptionError(f"{type(segmenter).__name__} needs the colour image")
+    if rgb is not None and rgb.shape[:2] != depth.shape:
         raise PerceptionError(f"colour {rgb.shape[:2]} and depth {depth.shape} sizes differ")
     region = palm_region(depth, keypoints, hand_normal, intr, cfg)
     plane, kps = region.plane, np.asarray(keypoints, dtype=float)

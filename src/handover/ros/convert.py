@@ -76,6 +76,15 @@ def depth_to_image(depth: np.ndarray, header=None) -> Image:
     return _image(np.ascontiguousarray(depth, dtype=np.float32), "32FC1", 1, header)
 
 
+def depth_to_image_like(depth_m: np.ndarray, like: Image) -> Image:
+    """Depth in metres as an Image with the header and depth encoding of ``like``: 16UC1 (or
+    mono16) millimetres for a millimetre camera, which is lossless (its values were millimetres)
+    and half the bytes of 32FC1 to send and receive; 32FC1 metres otherwise."""
+    if like.encoding in ("16UC1", "mono16"):
+        return depth_to_image(np.rint(depth_m * np.float32(1000.0)).astype(np.uint16), like.header)
+    return depth_to_image(depth_m, like.header)
+
+
 def _image(arr: np.ndarray, encoding: str, channels: int, header) -> Image:
     msg = Image()
     if header is not None:

@@ -66,12 +66,14 @@ def main() -> None:
             if presence.misses >= cfg.lost_frames:
                 average.reset()
             return
-        pixels = np.clip(np.round(hand.keypoints), -32768, 32767).astype(np.int16)
-        kps_pub.publish(Keypoints2D(header=msg.header, x=pixels[:, 0].tolist(), y=pixels[:, 1].tolist()))
         world = palm_normal(hand.world, cfg.palm_landmarks)
         normal = average.add(hand_plane_normal(world, hand.keypoints, depth, camera.intr, perception))
         plane = Vector3Stamped(header=msg.header)
         plane.vector.x, plane.vector.y, plane.vector.z = (float(c) for c in normal)
+        pixels = np.clip(np.round(hand.keypoints), -32768, 32767).astype(np.int16)
+        # both at once: object_extractor needs the pair, and keypoints sent before the palm
+        # plane's fit would only wait in its synchroniser
+        kps_pub.publish(Keypoints2D(header=msg.header, x=pixels[:, 0].tolist(), y=pixels[:, 1].tolist()))
         plane_pub.publish(plane)
 
     topic, ex = colour_topic(), perception.extractor

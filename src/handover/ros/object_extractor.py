@@ -1,6 +1,12 @@
-"""The ``object_extractor`` node: colour, depth, /2d_kps and /hand_plane (time-synchronised) ->
-/hand_pose (PoseStamped, camera frame, z = palm normal) and /object_depth_img (32FC1 metres,
-0 off the object) (SPEC 2, 4)."""
+"""The ``object_extractor`` node: depth, /2d_kps, /hand_plane and, for a segmenter that uses
+colour (yolo), the colour image (time-synchronised) -> /hand_pose (PoseStamped, camera frame,
+z = palm normal) and /object_depth_img (the depth masked to the object, 0 elsewhere, in the
+camera's depth encoding: 16UC1 millimetres from the RealSense) (SPEC 2, 4).
+
+At 30 Hz every image a node receives costs it CPU and latency on 2 shared cores, so the
+default depth segmenter's node does not take the colour image, and the masked depth goes out
+in millimetres (half the bytes of 32FC1, and lossless).
+"""
 
 from __future__ import annotations
 
@@ -13,7 +19,7 @@ from sensor_msgs.msg import Image
 from handover.msg import Keypoints2D
 from handover.perception import PerceptionError
 from handover.perception.segment import extract, make_segmenter
-from handover.ros.convert import EncodingError, depth_to_image, image_to_depth_m, image_to_rgb, matrix_to_pose
+from handover.ros.convert import EncodingError, depth_to_image_like, image_to_depth_m, image_to_rgb, matrix_to_pose
 from handover.ros.params import load_config
 from handover.ros.perception_glue import CAMERA_INFO, DEPTH, CameraInfoCache, colour_topic, warn
 
@@ -28,12 +34,13 @@ def main() -> None:
     pose_pub = rospy.Publisher("/hand_pose", PoseStamped, queue_size=1)
     depth_pub = rospy.Publisher("/object_depth_img", Image, queue_size=1)
 
-    def on_frame(rgb_msg: Image, depth_msg: Image, kps: Keypoints2D, plane: Vector3Stamped) -> None:
+    def on_frame(depth_msg: Image, kps: Keypoints2D, plane: Vector3Stamped, rgb_msg: Image | None = None) -> None:
         if camera.intr is None:
             warn(NAME, f"no camera_info on {CAMERA_INFO} yet; frame skipped")
             return
         try:
-            rgb, depth = image_to_rgb(rgb_msg), image_to_depth_m(depth_msg)
+            depth = image_to_depth_m(depth_msg)
+            rgb = None if rgb_msg is None else image_to_rgb(rgb_msg)
             if len(kps.x) != len(kps.y):
                 raise PerceptionError(f"/2d_kps has {len(kps.x)} x and {len(kps.y)} y")
             keypoints = np.column_stack((kps.x, kps.y)).astype(float)
@@ -44,16 +51,16 @@ def main() -> None:
             return
         pose = PoseStamped(header=depth_msg.header, pose=matrix_to_pose(result.hand_pose))
         pose_pub.publish(pose)
-        depth_pub.publish(depth_to_image(result.object_depth, depth_msg.header))
+        depth_pub.publish(depth_to_image_like(result.object_depth, depth_msg))
 
     queue = cfg.extractor.topic_queue
     subs = [
-        message_filters.Subscriber(colour_topic(), Image, queue_size=queue, buff_size=2**24),
         message_filters.Subscriber(DEPTH, Image, queue_size=queue, buff_size=2**24),
         message_filters.Subscriber("/2d_kps", Keypoints2D, queue_size=queue),
         message_filters.Subscriber("/hand_plane", Vector3Stamped, queue_size=queue),
     ]
+    if segmenter.uses_colour:
+        subs.append(message_filters.Subscriber(colour_topic(), Image, queue_size=queue, buff_size=2**24))
     sync = message_filters.ApproximateTimeSynchronizer(subs, cfg.extractor.sync_queue, cfg.extractor.sync_slop)
     sync.registerCallback(on_frame)
     rospy.spin()
-
