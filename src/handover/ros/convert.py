@@ -11,12 +11,12 @@ from collections.abc import Sequence
 import cv2
 import numpy as np
 import rospy
-from geometry_msgs.msg import Pose, PoseArray, Transform
+from geometry_msgs.msg import Point, Pose, PoseArray, Quaternion, Transform, Vector3
 from sensor_msgs.msg import CameraInfo, Image
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from handover.camera import Intrinsics
-from handover.geometry import matrix_to_quaternion, quaternion_to_matrix
+from handover.geometry import matrix_to_pose7, pose7_to_matrix
 from handover.motion.timing import Trajectory
 
 _COLOUR = {"rgb8": (np.uint8, 3), "bgr8": (np.uint8, 3), "mono8": (np.uint8, 1)}
@@ -105,29 +105,20 @@ def intrinsics(msg: CameraInfo) -> Intrinsics:
 
 def pose_to_matrix(pose: Pose) -> np.ndarray:
     """A geometry_msgs/Pose as a 4x4 homogeneous matrix."""
-    m = np.eye(4)
-    q = pose.orientation
-    m[:3, :3] = quaternion_to_matrix((q.x, q.y, q.z, q.w))
-    m[:3, 3] = (pose.position.x, pose.position.y, pose.position.z)
-    return m
+    p, q = pose.position, pose.orientation
+    return pose7_to_matrix((p.x, p.y, p.z, q.x, q.y, q.z, q.w))
 
 
 def transform_to_matrix(tf: Transform) -> np.ndarray:
     """A geometry_msgs/Transform as a 4x4 homogeneous matrix."""
-    m = np.eye(4)
-    q = tf.rotation
-    m[:3, :3] = quaternion_to_matrix((q.x, q.y, q.z, q.w))
-    m[:3, 3] = (tf.translation.x, tf.translation.y, tf.translation.z)
-    return m
+    t, q = tf.translation, tf.rotation
+    return pose7_to_matrix((t.x, t.y, t.z, q.x, q.y, q.z, q.w))
 
 
 def matrix_to_transform(m: np.ndarray) -> Transform:
     """A 4x4 homogeneous matrix as a geometry_msgs/Transform."""
-    tf = Transform()
-    tf.translation.x, tf.translation.y, tf.translation.z = (float(v) for v in m[:3, 3])
-    q = matrix_to_quaternion(m[:3, :3])
-    tf.rotation.x, tf.rotation.y, tf.rotation.z, tf.rotation.w = (float(v) for v in q)
-    return tf
+    x, y, z, qx, qy, qz, qw = (float(v) for v in matrix_to_pose7(m))
+    return Transform(translation=Vector3(x, y, z), rotation=Quaternion(qx, qy, qz, qw))
 
 
 def camera_info(intr: Intrinsics, header=None) -> CameraInfo:
@@ -145,11 +136,8 @@ def camera_info(intr: Intrinsics, header=None) -> CameraInfo:
 
 def matrix_to_pose(m: np.ndarray) -> Pose:
     """A 4x4 homogeneous matrix as a geometry_msgs/Pose."""
-    pose = Pose()
-    pose.position.x, pose.position.y, pose.position.z = (float(v) for v in m[:3, 3])
-    q = matrix_to_quaternion(m[:3, :3])
-    pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w = (float(v) for v in q)
-    return pose
+    x, y, z, qx, qy, qz, qw = (float(v) for v in matrix_to_pose7(m))
+    return Pose(position=Point(x, y, z), orientation=Quaternion(qx, qy, qz, qw))
 
 
 def pose_array_to_points(msg: PoseArray) -> np.ndarray:
