@@ -91,6 +91,7 @@ perception:
     reactive_thr: 0.03                # [m] Algorithm 2: box centre moved this far from the last target -> hand_moved
     object_seen_score: 0.8            # [0..1] score above which object_seen is sent
     object_lost_score: 0.5            # [0..1] score below which object_lost is sent
+    tf_timeout: 0.05                  # [s] how long pose_planner waits for the box's frame -> panda_link0 transform
   estimator:                          # issue 9: constant-velocity Kalman filter on the box centre in panda_link0 (perception/estimator.py)
     predict: false                    # [bool] pose_planner aims at the filtered centre predicted `lead` ahead and bridges gaps; false = the thesis's behaviour
     measurement_noise: 0.003          # [m] std of one box-centre measurement, per axis

@@ -149,6 +149,7 @@ class TargetConfig:
     reactive_thr: float
     object_seen_score: float
     object_lost_score: float
+    tf_timeout: float
 
 
 @dataclasses.dataclass(frozen=True)

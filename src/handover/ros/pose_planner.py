@@ -27,6 +27,7 @@ def main() -> None:
     rospy.init_node(NAME)
     config = load_config()
     base = config.frames.base
+    tf_timeout = rospy.Duration(config.perception.target.tf_timeout)
     planner = PosePlanner.from_config(config.perception)
     lock = threading.Lock()  # the box callback and the gap timer share the planner
     state = StateListener(planner.state_changed)
@@ -41,7 +42,7 @@ def main() -> None:
         box_pose = None
         if np.all(size > 0):
             try:
-                tf = buffer.lookup_transform(base, msg.header.frame_id, msg.header.stamp, rospy.Duration(0.05))
+                tf = buffer.lookup_transform(base, msg.header.frame_id, msg.header.stamp, tf_timeout)
             except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException) as exc:
                 warn(NAME, f"no transform {msg.header.frame_id} -> {base}: {exc}")
                 return
