@@ -173,3 +173,42 @@ def test_injected_planner_failures_and_delays(planner):
     cfg = dataclasses.replace(BASE, faults=failing)
     assert isinstance(make_policy(cfg, planner).planner, FlakyPlanner)
     assert not isinstance(make_policy(BASE, planner).planner, FlakyPlanner)
+
+
+def test_a_slow_planner_sends_no_late_command(planner):
+    """faults.planner_delay beyond motion.timing.command_lead (the fault table's planner_delay
+    row broke limits: commands went out after their start and were spliced in late). Every
+    command must start after it is sent, switches included, and the arm still reaches a hand
+    that moved."""
+    delay = 5 * BASE.motion.timing.command_lead
+    loop = Loop(planner)
+
+    def sleep(seconds: float) -> None:  # planning takes time on the loop's own clock
+        loop.now += seconds
+
+    slow = FlakyPlanner(planner, dataclasses.replace(BASE.faults, planner_delay=delay), sleep=sleep)
+    loop.policy = make_policy(BASE, planner, clock=lambda: loop.now)
+    loop.policy.planner = slow
+    loop.policy.on_state(loop.fsm.state)
+    loop.run(DT)
+    checker = CommandChecker(BASE, planner.robot.lower, planner.robot.upper)
+    late: list[float] = []
+    apply = loop.apply
+
+    def checked(actions):
+        if actions.trajectory is not None:
+            late.append(loop.now - actions.start)
+            checker.check(actions.trajectory, actions.start, loop.now)
+        apply(actions)
+
+    loop.apply = checked
+    loop.target(A)
+    loop.run(1.0)
+    assert loop.fsm.state is State.MOVING
+    loop.publish(Event.HAND_MOVED)
+    loop.target(B)  # a switch while moving fast
+    loop.run(10.0, until=Event.TARGET_REACHED)
+    assert len(late) >= 2 and max(late) <= 0.0, f"commands went out {max(late):.3f} s after their start"
+    assert checker.violations == [], checker.violations
+    assert Event.TARGET_REACHED in loop.events
+    assert np.linalg.norm(loop.tcp_track[-1] - B[:3, 3]) < BASE.motion.target_reached

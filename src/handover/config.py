@@ -247,6 +247,7 @@ class TimingConfig:
     rescale_rounds: int
     rescale_margin: float
     command_lead: float
+    lead_margin: float
 
 
 @dataclasses.dataclass(frozen=True)

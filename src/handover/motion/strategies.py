@@ -26,10 +26,13 @@ planned and sent, and the controller splices it in at its stamp, or when it arri
 later. A command stamped with the time planning began would be spliced in late, where the
 running command has moved on (the stop segment brakes while the running command may still
 accelerate: up to 2 x the acceleration limit x the delay of velocity jump, 0.27 rad/s
-measured). So every command starts ``timing.command_lead`` after it is computed, from the
-state the running command will be in then; until that instant the controller keeps playing
-the running one. The state planned from is always the commanded one (held at the end of the
-last command), never a joint state that may be a few ticks old.
+measured). So every command starts a lead after it is computed, from the state the running
+command will be in then; until that instant the controller keeps playing the running one. The
+lead is ``timing.command_lead``, or ``timing.lead_margin`` times the last plan's duration when
+the planner is slower than that (a planner that times out, issue 8); a plan that still ends
+after its own start is made again from a start the new lead ahead, so no command is late. The
+state planned from is always the commanded one (held at the end of the last command), never a
+joint state that may be a few ticks old.
 
 Watchdogs (issue 8): stale joint states stop the arm with an empty command (the controller
 brakes; nothing is known to plan from). Stale perception (no box for
@@ -43,6 +46,7 @@ graph without a camera has no targets either).
 from __future__ import annotations
 
 import enum
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -81,8 +85,12 @@ class Actions:
 class MotionPolicy:
     """The shared part of both strategies; subclasses define on_target and on_move_away."""
 
-    def __init__(self, cfg: Config, planner: MotionPlanner):
+    def __init__(self, cfg: Config, planner: MotionPlanner, clock: Callable[[], float] | None = None):
+        """``clock`` reads the time while planning (the node's clock); without one, planning
+        takes no time (tests of the decisions alone)."""
         self.cfg, self.m, self.planner = cfg, cfg.motion, planner
+        self.clock = clock
+        self._lead = cfg.motion.timing.command_lead
         self.robot = planner.robot
         self.state = State.STOPPED
         self._state_seq = 0
@@ -229,8 +237,30 @@ class MotionPolicy:
         return self._traj is not None and now < self._traj_start + self._traj.duration
 
     def _switch(self, now: float) -> float:
-        """When a command computed at ``now`` takes over (``timing.command_lead`` later)."""
-        return now + self.m.timing.command_lead
+        """When a command computed at ``now`` takes over (the lead later)."""
+        return now + self._lead
+
+    def _plan(self, now: float, plan: Callable[[np.ndarray, np.ndarray], Trajectory]) -> tuple[Trajectory, float]:
+        """``plan`` from the commanded state at the switch time, and that time. The lead follows
+        the planner's speed; a plan that ended after its start is made again once, from a start
+        the longer lead ahead (the running command plays on meanwhile)."""
+        start = self._switch(now)
+        traj = plan(*self.current(start))
+        if self.clock is None:
+            return traj, start
+        finished = self._timed(now)
+        if finished > start:  # late: once more, from a start the longer lead ahead
+            now, start = finished, self._switch(finished)
+            traj = plan(*self.current(start))
+            self._timed(now)
+        return traj, start
+
+    def _timed(self, began: float) -> float:
+        """The clock now; the lead becomes what a plan that began at ``began`` needed."""
+        finished = self.clock()
+        t = self.m.timing
+        self._lead = max(t.command_lead, t.lead_margin * (finished - began))
+        return finished
 
     def _send(self, out: Actions, traj: Trajectory, start: float) -> None:
         self._traj, self._traj_start = traj, start
@@ -248,13 +278,13 @@ class MotionPolicy:
         """Plan from the current state to ``target`` (4x4) or home; on failure stop, log, report."""
         if not self.fresh(now):
             return self._fail(now, out, "no fresh joint states: not planning from a guess")
-        start = self._switch(now)
-        q, v = self.current(start)
         try:
-            traj = self.planner.to_joints(q, v, self.robot.home) if home else self.planner.to_pose(q, v, target)
+            traj, start = self._plan(now, lambda q, v: self.planner.to_joints(q, v, self.robot.home) if home
+                                     else self.planner.to_pose(q, v, target))
         except PlanningError as err:
-            if self.moving(now):
-                self._send(out, self.planner.stop(q, v), start)
+            if self.moving(now):  # brake from where the running command will be by the time this goes out
+                start = self._switch(now if self.clock is None else self.clock())
+                self._send(out, self.planner.stop(*self.current(start)), start)
             self.mode = Mode.NONE
             return self._fail(now, out, f"cannot plan {'home' if home else 'to the target'}: {err}")
         self._send(out, traj, start)
@@ -334,12 +364,13 @@ class BaselineStrategy(MotionPolicy):
         return out
 
 
-def make_policy(cfg: Config, planner: MotionPlanner | None = None) -> MotionPolicy:
-    """The strategy ``motion.strategy`` names (reactive or baseline)."""
+def make_policy(cfg: Config, planner: MotionPlanner | None = None,
+                clock: Callable[[], float] | None = None) -> MotionPolicy:
+    """The strategy ``motion.strategy`` names (reactive or baseline); ``clock`` as for MotionPolicy."""
     strategies = {"reactive": ReactiveStrategy, "baseline": BaselineStrategy}
     if cfg.motion.strategy not in strategies:
         raise ValueError(f"motion.strategy {cfg.motion.strategy!r} is not one of {sorted(strategies)}")
     planner = planner or MotionPlanner(cfg.motion)
     if wants_flaky_planner(cfg.faults):
         planner = FlakyPlanner(planner, cfg.faults)  # test-only fault injection (issue 8)
-    return strategies[cfg.motion.strategy](cfg, planner)
+    return strategies[cfg.motion.strategy](cfg, planner, clock)

@@ -39,7 +39,7 @@ class PandaMotionNode:
         self.tf_timeout = rospy.Duration(m.tf_timeout)
         self.base, self.camera = self.cfg.frames.base, self.cfg.frames.camera
         self.lock = threading.Lock()
-        self.policy = make_policy(self.cfg)
+        self.policy = make_policy(self.cfg, clock=rospy.get_time)
         rospy.loginfo("panda_motion: strategy %s, profile %s", m.strategy, m.profile)
         self.history = JointHistory(horizon=m.joint_history)
         self.tf = tf2_ros.Buffer()
@@ -158,7 +158,7 @@ class PandaMotionNode:
             late = rospy.get_time() - actions.start
             if late > 0:  # the controller splices it in on arrival, where the running command has moved on
                 rospy.logwarn_throttle(self.warn_period, "panda_motion: a command went out %.3f s after its start: "
-                                       "raise motion.timing.command_lead", late)
+                                       "the planner is slower than motion.timing.lead_margin allows for", late)
             msg = trajectory_to_msg(actions.trajectory, ARM_JOINTS, rospy.Time.from_sec(actions.start))
             self.command_pub.publish(msg)
         if actions.gripper is not None:
