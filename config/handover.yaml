@@ -105,6 +105,7 @@ perception:
     lead: 0.3                         # [s] the target is the centre predicted this far ahead of now (the arm's time to get there)
     gap_after: 0.15                   # [s] no box for this long: pose_planner's timer publishes from the prediction (above the chain's latency)
     period: 0.05                      # [s] how often pose_planner's timer checks for a gap
+  warn_period: 2.0                    # [s] a perception node logs one kind of bad input at most this often
 
 motion:
   strategy: reactive          # [reactive|baseline] Algorithms 3/4/8/9 (replan from where the arm is) or 10-13 (home first)

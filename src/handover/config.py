@@ -180,6 +180,7 @@ class PerceptionConfig:
     box: BoxConfig
     target: TargetConfig
     estimator: EstimatorConfig
+    warn_period: float
 
 
 @dataclasses.dataclass(frozen=True)

@@ -22,7 +22,7 @@ from handover.perception import PerceptionError
 from handover.perception.box import BoxScore, object_points, oriented_box
 from handover.ros.convert import EncodingError, image_to_depth_m, matrix_to_pose, pose_to_matrix
 from handover.ros.params import load_config
-from handover.ros.perception_glue import CAMERA_INFO, CameraInfoCache, warn
+from handover.ros.perception_glue import CAMERA_INFO, BadInputLog, CameraInfoCache
 
 NAME = "bounding_box_compute"
 
@@ -45,6 +45,7 @@ def markers(header, box_pose: np.ndarray, size: np.ndarray, hand_pose: np.ndarra
 def main() -> None:
     rospy.init_node(NAME)
     cfg = load_config().perception
+    warn = BadInputLog(NAME, cfg.warn_period)
     camera = CameraInfoCache()
     score = BoxScore(cfg.box)
     box_pub = rospy.Publisher("/3d_object_bb", BoundingBox3DStamped, queue_size=1)
@@ -52,23 +53,23 @@ def main() -> None:
 
     def on_frame(hand: PoseStamped, depth_msg: Image) -> None:
         if camera.intr is None:
-            warn(NAME, f"no camera_info on {CAMERA_INFO} yet; frame skipped")
+            warn(f"no camera_info on {CAMERA_INFO} yet; frame skipped")
             return
         try:
             depth = image_to_depth_m(depth_msg)
         except EncodingError as exc:
-            warn(NAME, str(exc))
+            warn(str(exc))
             return
         hand_pose = pose_to_matrix(hand.pose)
         if not np.all(np.isfinite(hand_pose)):
-            warn(NAME, "non-finite /hand_pose; frame skipped")
+            warn("non-finite /hand_pose; frame skipped")
             return
         msg = BoundingBox3DStamped(header=hand.header)
         try:
             points = object_points(depth, camera.intr, hand_pose, cfg.extractor.cube_delta)
             box = oriented_box(points, hand_pose, cfg.box)
         except PerceptionError as exc:
-            warn(NAME, f"no box: {exc}")
+            warn(f"no box: {exc}")
             msg.probability = score.update(0.0, None)
             msg.center = matrix_to_pose(hand_pose)
             box_pub.publish(msg)

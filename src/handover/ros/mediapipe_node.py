@@ -23,7 +23,14 @@ from handover.perception.hands import HandPresence, MediaPipeHandDetector, PalmN
 from handover.perception.segment import hand_plane_normal
 from handover.ros.convert import EncodingError, image_to_depth_m, image_to_rgb
 from handover.ros.params import load_config
-from handover.ros.perception_glue import DEPTH, CameraInfoCache, EventPublisher, StateListener, colour_topic, warn
+from handover.ros.perception_glue import (
+    DEPTH,
+    BadInputLog,
+    CameraInfoCache,
+    EventPublisher,
+    StateListener,
+    colour_topic,
+)
 
 NAME = "mediapipe"
 
@@ -32,6 +39,7 @@ def main() -> None:
     rospy.init_node(NAME)
     perception = load_config().perception
     cfg = perception.hands
+    warn = BadInputLog(NAME, perception.warn_period)
     detector = MediaPipeHandDetector(cfg)
     rospy.on_shutdown(detector.close)
     detector.warm_up()
@@ -47,17 +55,17 @@ def main() -> None:
         try:
             rgb = image_to_rgb(msg)
         except EncodingError as exc:
-            warn(NAME, str(exc))
+            warn(str(exc))
             return
         try:
             depth = image_to_depth_m(depth_msg)
         except EncodingError as exc:
-            warn(NAME, f"{exc}; palm normal from the world landmarks only")
+            warn(f"{exc}; palm normal from the world landmarks only")
             depth = None
         try:
             hand = detector.detect(rgb, msg.header.stamp.to_sec())
         except PerceptionError as exc:
-            warn(NAME, str(exc))
+            warn(str(exc))
             return
         event = presence.update(hand is not None, state.state)
         if event is not None:

@@ -21,7 +21,7 @@ from handover.perception import PerceptionError
 from handover.perception.segment import extract, make_segmenter
 from handover.ros.convert import EncodingError, depth_to_image_like, image_to_depth_m, image_to_rgb, matrix_to_pose
 from handover.ros.params import load_config
-from handover.ros.perception_glue import CAMERA_INFO, DEPTH, CameraInfoCache, colour_topic, warn
+from handover.ros.perception_glue import CAMERA_INFO, DEPTH, BadInputLog, CameraInfoCache, colour_topic
 
 NAME = "object_extractor"
 
@@ -29,6 +29,7 @@ NAME = "object_extractor"
 def main() -> None:
     rospy.init_node(NAME)
     cfg = load_config().perception
+    warn = BadInputLog(NAME, cfg.warn_period)
     segmenter = make_segmenter(cfg.segment)
     camera = CameraInfoCache()
     pose_pub = rospy.Publisher("/hand_pose", PoseStamped, queue_size=1)
@@ -36,7 +37,7 @@ def main() -> None:
 
     def on_frame(depth_msg: Image, kps: Keypoints2D, plane: Vector3Stamped, rgb_msg: Image | None = None) -> None:
         if camera.intr is None:
-            warn(NAME, f"no camera_info on {CAMERA_INFO} yet; frame skipped")
+            warn(f"no camera_info on {CAMERA_INFO} yet; frame skipped")
             return
         try:
             depth = image_to_depth_m(depth_msg)
@@ -47,7 +48,7 @@ def main() -> None:
             normal = np.array((plane.vector.x, plane.vector.y, plane.vector.z))
             result = extract(rgb, depth, keypoints, normal, camera.intr, cfg, segmenter)
         except (EncodingError, PerceptionError) as exc:
-            warn(NAME, str(exc))
+            warn(str(exc))
             return
         pose = PoseStamped(header=depth_msg.header, pose=matrix_to_pose(result.hand_pose))
         pose_pub.publish(pose)

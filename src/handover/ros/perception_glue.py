@@ -16,9 +16,7 @@ from handover.ros.convert import intrinsics
 
 CAMERA_INFO = "/camera/aligned_depth_to_color/camera_info"
 DEPTH = "/camera/aligned_depth_to_color/image_raw"
-WARN_PERIOD = 2.0  # [s] a bad-input line of one kind is logged at most this often
 _NUMBER = re.compile(r"-?\d+(\.\d*)?(e[-+]?\d+)?")
-_warned: dict[str, float] = {}
 
 
 def colour_topic() -> str:
@@ -26,15 +24,22 @@ def colour_topic() -> str:
     return "/projected_rgb_topic" if rospy.get_param("~occlusion", False) else "/camera/color/image_raw"
 
 
-def warn(node: str, text: str) -> None:
-    """A bad-input line, at most every WARN_PERIOD s per kind (the text with its numbers blanked):
-    bad frames never kill a node, a flood of one fault does not fill the log, and it does not hide
-    a different fault either (rospy's throttle keys on the call site, which is this function)."""
-    line = f"{node}: {text}"
-    kind, now = _NUMBER.sub("#", line), time.monotonic()
-    if now - _warned.get(kind, float("-inf")) >= WARN_PERIOD:
-        _warned[kind] = now
-        rospy.logwarn(line)
+class BadInputLog:
+    """Bad-input lines of one node, each kind at most every ``period`` s (the text with its
+    numbers blanked is the kind): bad frames never kill a node, a flood of one fault does not
+    fill the log, and it does not hide a different fault either (rospy's throttle keys on the
+    call site, which would be this one for every fault)."""
+
+    def __init__(self, node: str, period: float) -> None:
+        self.node, self.period = node, period
+        self._warned: dict[str, float] = {}
+
+    def __call__(self, text: str) -> None:
+        line = f"{self.node}: {text}"
+        kind, now = _NUMBER.sub("#", line), time.monotonic()
+        if now - self._warned.get(kind, float("-inf")) >= self.period:
+            self._warned[kind] = now
+            rospy.logwarn(line)
 
 
 class StateListener:

@@ -18,7 +18,7 @@ from handover.msg import BoundingBox3DStamped, PoseStampedTyped
 from handover.perception.target import PosePlanner, Target
 from handover.ros.convert import matrix_to_pose, pose_to_matrix, transform_to_matrix
 from handover.ros.params import load_config
-from handover.ros.perception_glue import EventPublisher, StateListener, warn
+from handover.ros.perception_glue import BadInputLog, EventPublisher, StateListener
 
 NAME = "pose_planner"
 
@@ -26,6 +26,7 @@ NAME = "pose_planner"
 def main() -> None:
     rospy.init_node(NAME)
     config = load_config()
+    warn = BadInputLog(NAME, config.perception.warn_period)
     base = config.frames.base
     tf_timeout = rospy.Duration(config.perception.target.tf_timeout)
     planner = PosePlanner.from_config(config.perception)
@@ -44,7 +45,7 @@ def main() -> None:
             try:
                 tf = buffer.lookup_transform(base, msg.header.frame_id, msg.header.stamp, tf_timeout)
             except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException) as exc:
-                warn(NAME, f"no transform {msg.header.frame_id} -> {base}: {exc}")
+                warn(f"no transform {msg.header.frame_id} -> {base}: {exc}")
                 return
             box_pose = transform_to_matrix(tf.transform) @ pose_to_matrix(msg.center)
         with lock:
