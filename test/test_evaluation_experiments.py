@@ -76,3 +76,36 @@ def test_sweep_report_has_one_column_per_threshold_beside_tables_3_1_to_3_3(tmp_
     text = path.read_text()
     assert "tables 3.1-3.3" in text and "| 1.5 cm | 3 cm | 5 cm | 7 cm |" in text
     assert "| N | ball | 0.500 | 0.500 | 0.500 | 0.500 | 0.063 | 0.051 | 0.096 | 0.032 |" in text  # ours, table 3.1
+
+
+def test_prediction_is_a_variant_of_the_reactive_strategy_only():
+    runs = plan(CFG, ["exp2"], "yes", "both", "thesis", 1.0, ("N",), ("ball",), predict="both")
+    variants = sorted((r.strategy, r.predict) for r in runs)
+    assert variants == [("baseline", False), ("reactive", False), ("reactive", True)]
+    assert len({r.name for r in runs}) == 3
+    assert plan(CFG, ["exp2"], "no", "reactive", "thesis", 1.0, ("N",), ("ball",))[0].predict is False
+
+
+def test_report_shows_prediction_beside_proposed_and_baseline(tmp_path):
+    specs = plan(CFG, ["exp2"], "no", "both", "thesis", 1.0, ("N",), ("ball",), predict="both")
+    made = {
+        ("reactive", False): record(tcp=[above(A, 5.0)], commands=[command(1.0, A)]),
+        ("reactive", True): record(
+            tcp=[above(A, 5.0), above(D, 20.0)], commands=[command(1.0, A), command(11.0, D)], meta={"predict": True}
+        ),
+        ("baseline", False): record(tcp=[], commands=[], meta={"strategy": "baseline"}),
+    }
+    records = [(s, made[s.strategy, s.predict]) for s in specs]
+    table = cells(CFG, records)
+    assert [(c["strategy"], c["predict"], c["reached"]) for c in table] == [
+        ("reactive", False, 1),
+        ("reactive", True, 2),
+        ("baseline", False, 0),
+    ]
+    path = tmp_path / "experiments.md"
+    write_report(path, table, records, CFG, "--exp 2 --predict both")
+    text = path.read_text()
+    assert "| proposed (ours) | proposed + prediction (ours) | baseline (ours) |" in text
+    assert "| exp2 | no | 1/2 | 2/2 | 0/2 |" in text
+    assert "| N | ball | 1 | 0 | 2 | 0 | 2 |" in text  # missed: proposed, + prediction, baseline; thesis
+    assert "P = proposed + prediction" in text

@@ -50,12 +50,14 @@ class RunSpec:
     profile: str
     rate: float
     reactive_thr: float | None = None
+    predict: bool = False  # the pose planner's hand-motion prediction (issue 9; reactive only)
 
     @property
     def name(self) -> str:
         thr = "" if self.reactive_thr is None else f"_thr{self.reactive_thr * 100:g}cm"
         occ = "occ" if self.occluded else "clear"
-        return f"{self.exp}_{self.trajectory}_{self.obj}_{self.strategy}_{occ}_{self.profile}{thr}_r{self.rate:g}"
+        pred = "_pred" if self.predict else ""
+        return f"{self.exp}_{self.trajectory}_{self.obj}_{self.strategy}{pred}_{occ}_{self.profile}{thr}_r{self.rate:g}"
 
     def bag(self, bag_dir: Path, seed: int) -> Path:
         return bag_dir / f"{self.trajectory}_{self.obj}_{self.scene}_s{seed}.bag"
@@ -75,10 +77,14 @@ def plan(
     rate: float,
     trajectories: tuple[str, ...] = TRAJECTORIES,
     objects: tuple[str, ...] = OBJECTS,
+    predict: str = "no",
 ) -> list[RunSpec]:
-    """Every run asked for, in the order they are made: experiment, bag, variant."""
+    """Every run asked for, in the order they are made: experiment, bag, variant. ``predict``
+    (no, yes, both) applies to the reactive strategy only: the baseline of the thesis has none."""
     occ = {"no": (False,), "yes": (True,), "both": (False, True)}[occlusion]
+    predicts = {"no": (False,), "yes": (True,), "both": (False, True)}[predict]
     strategies = {"both": ("reactive", "baseline")}.get(strategy, (strategy,))
+    variants = [(s, p) for s in strategies for p in (predicts if s == "reactive" else (False,))]
     runs = []
     for exp in exps:
         e = getattr(cfg.evaluation.experiments, exp)
@@ -90,8 +96,8 @@ def plan(
                 ]
                 continue
             runs += [
-                RunSpec(exp, trajectory, obj, e.scene, e.mode, s, o, profile, rate)
-                for o, s in itertools.product(occ, strategies)
+                RunSpec(exp, trajectory, obj, e.scene, e.mode, s, o, profile, rate, predict=p)
+                for o, (s, p) in itertools.product(occ, variants)
             ]
     return runs
 
@@ -143,6 +149,8 @@ def _run(spec: RunSpec, bag: Path, record: Path, timeout: float) -> int:
         cmd.append("--occlusion")
     if spec.reactive_thr is not None:
         cmd += ["--reactive-thr", str(spec.reactive_thr)]
+    if spec.predict:
+        cmd.append("--predict")
     try:
         return subprocess.run(cmd, timeout=timeout).returncode
     except subprocess.TimeoutExpired:
@@ -180,14 +188,14 @@ def run_all(cfg: Config, runs: list[RunSpec], bag_dir: Path, run_dir: Path, limi
 
 
 def cells(cfg: Config, records: list[tuple[RunSpec, RunRecord]]) -> list[dict]:
-    """One cell per (experiment, occlusion, strategy, profile, threshold): counts and timing figures."""
+    """One cell per (experiment, occlusion, strategy, prediction, profile, threshold): counts and
+    timing figures."""
     groups: dict[tuple, list[tuple[RunSpec, RunMetrics]]] = {}
-    for spec, record in records:
-        groups.setdefault((spec.exp, spec.occluded, spec.strategy, spec.profile, spec.reactive_thr), []).append(
-            (spec, evaluate(record, cfg.evaluation))
-        )
+    for s, record in records:
+        key = (s.exp, s.occluded, s.strategy, s.predict, s.profile, s.reactive_thr)
+        groups.setdefault(key, []).append((s, evaluate(record, cfg.evaluation)))
     out = []
-    for (exp, occluded, strategy, profile, thr), runs in groups.items():
+    for (exp, occluded, strategy, predict, profile, thr), runs in groups.items():
         grasp = getattr(cfg.evaluation.experiments, exp).mode == "grasp"
         score = [m.observed if grasp else m.reached for _, m in runs]
         per_run = [
@@ -211,7 +219,7 @@ def cells(cfg: Config, records: list[tuple[RunSpec, RunRecord]]) -> list[dict]:
                 "exp": exp,
                 "occluded": occluded,
                 "strategy": strategy,
-                "predict": False,
+                "predict": predict,
                 "profile": profile,
                 "reactive_thr": thr,
                 "counts": "observed" if grasp else "reached",
@@ -225,7 +233,9 @@ def cells(cfg: Config, records: list[tuple[RunSpec, RunRecord]]) -> list[dict]:
                 "per_run": per_run,
             }
         )
-    return sorted(out, key=lambda c: (c["exp"], c["occluded"], c["strategy"] != "reactive", c["reactive_thr"] or 0))
+    return sorted(
+        out, key=lambda c: (c["exp"], c["occluded"], c["strategy"] != "reactive", c["predict"], c["reactive_thr"] or 0)
+    )
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -239,6 +249,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--occlusion", choices=("no", "yes", "both"), default="both")
     p.add_argument("--strategy", choices=("reactive", "baseline", "both"), default="both")
     p.add_argument("--profile", choices=("thesis", "fast"), default="thesis")
+    p.add_argument(
+        "--predict", choices=("no", "yes", "both"), default="no", help="the reactive strategy's hand-motion prediction"
+    )
     p.add_argument("--rate", type=float, default=1.0, help="bag playback rate (real time by default)")
     p.add_argument("--trajectories", nargs="+", choices=TRAJECTORIES, default=list(TRAJECTORIES))
     p.add_argument("--objects", nargs="+", choices=OBJECTS, default=list(OBJECTS))
@@ -260,7 +273,9 @@ def main(argv: list[str] | None = None) -> int:
         _parser().error(f"--exp takes 1 2 3 sweep, not {a.exp}")
     bag_dir, run_dir = _resolve(a.bags or ev.bag_dir), _resolve(a.runs or ev.run_dir)
     out = _resolve(a.out or ev.results_dir)
-    runs = plan(cfg, exps, a.occlusion, a.strategy, a.profile, a.rate, tuple(a.trajectories), tuple(a.objects))
+    runs = plan(
+        cfg, exps, a.occlusion, a.strategy, a.profile, a.rate, tuple(a.trajectories), tuple(a.objects), a.predict
+    )
     if not a.report_only:
         run_all(cfg, runs, bag_dir, run_dir, a.limit)
     records = [(s, RunRecord.load(run_dir / f"{s.name}.json")) for s in runs if (run_dir / f"{s.name}.json").exists()]

@@ -67,7 +67,8 @@ def plot_run(record: RunRecord, path: str | Path, config: Config) -> None:
     what = "observed" if grasp else "reached"
     count = metrics.observed if grasp else metrics.reached
     ax.set_title(
-        f"{m.trajectory}-{m.obj} {m.scene} {m.strategy}{' occluded' if m.occlusion else ''}: "
+        f"{m.trajectory}-{m.obj} {m.scene} {m.strategy}{' + prediction' if m.predict else ''}"
+        f"{' occluded' if m.occlusion else ''}: "
         f"{count}/{len(metrics.visits)} {what}",
         fontsize=9,
     )
@@ -79,43 +80,37 @@ def plot_run(record: RunRecord, path: str | Path, config: Config) -> None:
 
 
 def plot_cells(cells: list[dict], path: str | Path, config: Config) -> None:
-    """Per experiment, poses reached (observed for exp1) by strategy and occlusion, out of the total."""
+    """Per experiment, poses reached (observed for exp1) by strategy, prediction and occlusion, out of
+    the total."""
     cells = [c for c in cells if c["exp"] != "sweep"]
     exps = sorted({c["exp"] for c in cells})
     fig = Figure(figsize=(2.2 + 1.8 * len(exps), 3.4))
     ax = fig.subplots()
-    variants = [("reactive", False), ("baseline", False), ("reactive", True), ("baseline", True)]
-    colours = {"reactive": "tab:green", "baseline": "tab:red"}
-    width = 0.2
-    for k, (strategy, occluded) in enumerate(variants):
+    colours = {("reactive", False): "tab:green", ("reactive", True): "tab:blue", ("baseline", False): "tab:red"}
+    variants = [
+        (strategy, predict, occluded)
+        for occluded in (False, True)
+        for strategy, predict in colours
+        if any((c["strategy"], c["predict"], c["occluded"]) == (strategy, predict, occluded) for c in cells)
+    ]
+    width = 0.8 / max(len(variants), 1)
+    for k, (strategy, predict, occluded) in enumerate(variants):
+        look = {
+            "color": colours[strategy, predict],
+            "alpha": 0.5 if occluded else 1.0,
+            "hatch": "//" if occluded else None,
+        }
         for i, exp in enumerate(exps):
-            cell = next(
-                (c for c in cells if (c["exp"], c["strategy"], c["occluded"]) == (exp, strategy, occluded)), None
-            )
+            key = (exp, strategy, predict, occluded)
+            cell = next((c for c in cells if (c["exp"], c["strategy"], c["predict"], c["occluded"]) == key), None)
             if cell is None:
                 continue
-            x = i + (k - 1.5) * width
+            x = i + (k - (len(variants) - 1) / 2) * width
             share = cell["reached"] / cell["total"] if cell["total"] else 0.0
-            ax.bar(
-                x,
-                share,
-                width,
-                color=colours[strategy],
-                alpha=0.5 if occluded else 1.0,
-                hatch="//" if occluded else None,
-                edgecolor="k",
-                lw=0.5,
-            )
+            ax.bar(x, share, width, edgecolor="k", lw=0.5, **look)
             ax.text(x, share + 0.02, f"{cell['reached']}/{cell['total']}", ha="center", fontsize=6, rotation=90)
-    for strategy, occluded in variants:
-        ax.bar(
-            0,
-            0,
-            color=colours[strategy],
-            alpha=0.5 if occluded else 1.0,
-            hatch="//" if occluded else None,
-            label=f"{strategy}{' occluded' if occluded else ''}",
-        )
+        name = f"{strategy}{' + prediction' if predict else ''}{' occluded' if occluded else ''}"
+        ax.bar(0, 0, label=name, **look)
     ax.set_xticks(range(len(exps)), exps)
     ax.set_ylim(0, 1.25)
     ax.set_ylabel("share of poses reached (exp1: observed)")

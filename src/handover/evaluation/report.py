@@ -77,11 +77,26 @@ def _row(cell: dict | None, bag: str) -> dict | None:
     return None if cell is None else next((r for r in cell["per_run"] if r["bag"] == bag), None)
 
 
-def _experiment_section(exp: str, occluded: bool, cells: list[dict]) -> list[str]:
-    pick = {c["strategy"]: c for c in cells if (c["exp"], c["occluded"]) == (exp, occluded)}
+# The variants a report compares, in column order: (strategy, predict) -> column name, mark.
+VARIANTS = {
+    ("reactive", False): ("proposed", "o"),
+    ("reactive", True): ("proposed + prediction", "P"),
+    ("baseline", False): ("baseline", "X"),
+}
+
+
+def _pick(cells: list[dict], exp: str, occluded: bool) -> dict[tuple[str, bool], dict]:
+    """The cells of one experiment and occlusion setting by variant, in VARIANTS order."""
+    here = {(c["strategy"], c["predict"]): c for c in cells if (c["exp"], c["occluded"]) == (exp, occluded)}
+    return {v: here[v] for v in VARIANTS if v in here}
+
+
+def _experiment_section(exp: str, occluded: bool, cells: list[dict], variants: list[tuple[str, bool]]) -> list[str]:
+    pick = _pick(cells, exp, occluded)
     if not pick:
         return []
-    proposed, baseline = pick.get("reactive"), pick.get("baseline")
+    ours_cells = [pick.get(v) for v in variants]
+    names = [VARIANTS[v][0] for v in variants]
     counts = next(iter(pick.values()))["counts"]
     miss = "not observed" if counts == "observed" else "missed"
     tables = thesis.EXPERIMENT_TABLES[(exp, occluded)]
@@ -100,13 +115,13 @@ def _experiment_section(exp: str, occluded: bool, cells: list[dict]) -> list[str
         out += [
             f"{caption}" + (f" (thesis table {table} beside ours)" if ref else " (no thesis figure)"),
             "",
-            "| Trajectory | Object | proposed | baseline | thesis proposed | thesis baseline |",
-            "|---|---|---|---|---|---|",
+            "| Trajectory | Object | " + " | ".join(names) + " | thesis proposed | thesis baseline |",
+            "|---" * (4 + len(names)) + "|",
         ]
-        sums: list[list[float]] = [[], [], [], []]
+        sums: list[list[float]] = [[] for _ in range(len(names) + 2)]
         for bag in bags:
             ours = []
-            for cell in (proposed, baseline):
+            for cell in ours_cells:
                 row = _row(cell, bag)
                 value = None if row is None else (len(row["missed_positions"]) if key == "missed" else row[key])
                 ours.append(value)
@@ -122,8 +137,9 @@ def _experiment_section(exp: str, occluded: bool, cells: list[dict]) -> list[str
         else:
             out.append("| mean | | " + " | ".join(_fmt(statistics.fmean(s) if s else None) for s in sums) + " |")
         out.append("")
+    legend = ", ".join(f"{VARIANTS[v][1]} = {VARIANTS[v][0]}" for v in variants)
     out += [
-        f"positions {miss} (o = proposed, X = baseline; 1-4 in time order)",
+        f"positions {miss} ({legend}; 1-4 in time order)",
         "",
         "| Position | " + " | ".join(bags) + " |",
         "|---" * (len(bags) + 1) + "|",
@@ -133,7 +149,7 @@ def _experiment_section(exp: str, occluded: bool, cells: list[dict]) -> list[str
         for bag in bags:
             mark = "".join(
                 sym
-                for cell, sym in ((proposed, "o"), (baseline, "X"))
+                for cell, sym in zip(ours_cells, (VARIANTS[v][1] for v in variants), strict=True)
                 if (row := _row(cell, bag)) is not None and position in row["missed_positions"]
             )
             marks.append(mark)
@@ -180,13 +196,16 @@ def write_report(path: Path, cells: list[dict], records: list, cfg: Config, comm
     loads = [m.load for m in metas]
     played = [m.bag_end - m.bag_start for m in metas]
     walls = [m.wall_seconds for m in metas]
+    variants = [v for v in VARIANTS if any((c["strategy"], c["predict"]) == v for c in cells if c["exp"] != "sweep")]
+    names = [VARIANTS[v][0] for v in variants]
+    predict = "on in the 'proposed + prediction' columns, off elsewhere" if ("reactive", True) in variants else "off"
     lines = [
         "# Thesis experiments: results",
         "",
         f"Made by `rosrun handover experiments {command}` on {datetime.date.today().isoformat()}: "
         f"{len(records)} runs, playback rate {', '.join(f'{r:g}' for r in rates)}, velocity profile "
-        f"{', '.join(profiles)}, hand-motion prediction off. Runs play in real time against a 2-core machine "
-        f"shared with other work: 1-minute load average at the end of a run {min(loads):.1f}-{max(loads):.1f} "
+        f"{', '.join(profiles)}, hand-motion prediction {predict}. Runs play on a 2-core machine: "
+        f"1-minute load average at the end of a run {min(loads):.1f}-{max(loads):.1f} "
         f"(median {statistics.median(loads):.1f}).",
         f"A run took {statistics.fmean(walls):.0f} s of wall time on average for {statistics.fmean(played):.0f} s "
         f"of bag (start-up, playback, shutdown); runs that did not end with the bag: "
@@ -194,17 +213,17 @@ def write_report(path: Path, cells: list[dict], records: list, cfg: Config, comm
         "",
         "## Poses reached (exp1: observed) out of the poses visited, beside the thesis (SPEC 9)",
         "",
-        "| experiment | occlusion | proposed (ours) | baseline (ours) | thesis proposed | thesis baseline | "
-        "pose comp. [s] ours | planning [s] ours | total [s] ours | reaction [s] ours |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| experiment | occlusion | " + " | ".join(f"{n} (ours)" for n in names) + " | thesis proposed | "
+        "thesis baseline | pose comp. [s] ours | planning [s] ours | total [s] ours | reaction [s] ours |",
+        "|---" * (10 + len(names) - 2) + "|",
     ]
     for (exp, occluded), (t_prop, t_base) in thesis.TOTALS.items():
-        pick = {c["strategy"]: c for c in cells if (c["exp"], c["occluded"]) == (exp, occluded)}
+        pick = _pick(cells, exp, occluded)
         if not pick:
             continue
-        ours = [f"{pick[s]['reached']}/{pick[s]['total']}" if s in pick else "-" for s in ("reactive", "baseline")]
+        ours = [f"{pick[v]['reached']}/{pick[v]['total']}" if v in pick else "-" for v in variants]
         times = [
-            " / ".join(_fmt(pick[s][k]) for s in ("reactive", "baseline") if s in pick)
+            " / ".join(_fmt(pick[v][k]) for v in variants if v in pick)
             for k in ("pose_computation", "planning", "total_time", "reaction")
         ]
         bags = _bags(list(pick.values()))
@@ -212,12 +231,12 @@ def write_report(path: Path, cells: list[dict], records: list, cfg: Config, comm
         n = 4 * len(bags)
         here = [n - sum(ref[b][k] for b in bags) for k in (0, 1)]
         lines.append(
-            f"| {exp} | {'yes' if occluded else 'no'} | {ours[0]} | {ours[1]} | {t_prop}/36 ({here[0]:.0f}/{n}"
+            f"| {exp} | {'yes' if occluded else 'no'} | {' | '.join(ours)} | {t_prop}/36 ({here[0]:.0f}/{n}"
             f" on these bags) | {t_base}/36 ({here[1]:.0f}/{n}) | " + " | ".join(times) + " |"
         )
     lines += [
         "",
-        "Timing columns: proposed / baseline means over every figure of every run of the cell.",
+        f"Timing columns: {' / '.join(names)} means over every figure of every run of the cell.",
         "",
         "## Definitions (handover.evaluation.metrics, fixed)",
         "",
@@ -240,7 +259,7 @@ def write_report(path: Path, cells: list[dict], records: list, cfg: Config, comm
         "",
     ]
     for exp, occluded in thesis.TOTALS:
-        lines += _experiment_section(exp, occluded, cells)
+        lines += _experiment_section(exp, occluded, cells, variants)
     lines += _sweep_section(cells)
     plots = sorted(p.name for p in (path.parent / "plots").glob("*.png"))
     lines += [
