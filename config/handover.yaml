@@ -106,6 +106,7 @@ perception:
     gap_after: 0.15                   # [s] no box for this long: pose_planner's timer publishes from the prediction (above the chain's latency)
     period: 0.05                      # [s] how often pose_planner's timer checks for a gap
   warn_period: 2.0                    # [s] a perception node logs one kind of bad input at most this often
+  event_repeat: 1.0                   # [s] a one-shot event (hand_seen, object_seen, ...) is sent again this often while the FSM's state stays (one sent while the FSM connects is lost)
 
 motion:
   strategy: reactive          # [reactive|baseline] Algorithms 3/4/8/9 (replan from where the arm is) or 10-13 (home first)

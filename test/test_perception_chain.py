@@ -180,13 +180,25 @@ def test_palm_normal_points_to_the_camera_and_is_averaged():
 
 def test_hand_seen_and_hand_lost_follow_the_spec_rule():
     presence = HandPresence(CFG.hands.lost_frames)
-    assert presence.update(True, State.IDLE) is Event.HAND_SEEN
-    assert presence.update(True, State.IDLE) is None  # once per state
+    assert presence.update(True, State.IDLE, 0.0) is Event.HAND_SEEN
+    assert presence.update(True, State.IDLE, 0.1) is None  # once per state
     presence.state_changed()
-    events = [presence.update(False, State.TRACKING) for _ in range(CFG.hands.lost_frames)]
+    events = [presence.update(False, State.TRACKING, 0.2) for _ in range(CFG.hands.lost_frames)]
     assert events[:-1] == [None] * (CFG.hands.lost_frames - 1) and events[-1] is Event.HAND_LOST
     presence.state_changed()
-    assert all(presence.update(False, State.IDLE) is None for _ in range(30))
+    assert all(presence.update(False, State.IDLE, 0.3) is None for _ in range(30))
+
+
+def test_an_unanswered_hand_seen_is_sent_again():
+    """faults.test stuck in IDLE for a whole bag: mediapipe's first hand_seen went out while the
+    FSM was still connecting to it, and once-per-state never sent another."""
+    repeat = CFG.event_repeat
+    presence = HandPresence(CFG.hands.lost_frames, repeat)
+    frames = np.arange(0.0, 2.5 * repeat, 1 / 30)
+    sent = [t for t in frames if presence.update(True, State.IDLE, t) is Event.HAND_SEEN]
+    assert len(sent) == 3 and np.allclose(np.diff(sent), repeat, atol=1 / 30)
+    presence.state_changed()  # the FSM answered (NO_OBJECT): nothing more
+    assert all(presence.update(True, State.NO_OBJECT, t) is None for t in frames + 10.0)
 
 
 def test_score_needs_stable_frames_and_collapses_without_an_object():

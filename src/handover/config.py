@@ -181,6 +181,7 @@ class PerceptionConfig:
     target: TargetConfig
     estimator: EstimatorConfig
     warn_period: float
+    event_repeat: float
 
 
 @dataclasses.dataclass(frozen=True)

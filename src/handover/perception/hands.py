@@ -12,6 +12,7 @@ object stands on.
 from __future__ import annotations
 
 import contextlib
+import math
 from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
@@ -171,21 +172,21 @@ class PalmNormalAverage:
 class HandPresence:
     """hand_seen / hand_lost (SPEC 4): seen when a hand is found while IDLE; lost after
     ``lost_frames`` consecutive frames without one while NO_OBJECT or TRACKING; each sent once
-    per state (``state_changed`` re-arms)."""
+    per state (``state_changed`` re-arms), again every ``repeat`` s while the state stays."""
 
-    def __init__(self, lost_frames: int) -> None:
+    def __init__(self, lost_frames: int, repeat: float = math.inf) -> None:
         self.lost_frames = lost_frames
         self.misses = 0
-        self.once = EventOnce()
+        self.once = EventOnce(repeat)
 
-    def update(self, found: bool, state: State | None) -> Event | None:
+    def update(self, found: bool, state: State | None, now: float) -> Event | None:
         self.misses = 0 if found else self.misses + 1
         event = None
         if found and state is State.IDLE:
             event = Event.HAND_SEEN
         elif not found and self.misses >= self.lost_frames and state in (State.NO_OBJECT, State.TRACKING):
             event = Event.HAND_LOST
-        return event if event is not None and self.once(event) else None
+        return event if event is not None and self.once(event, now) else None
 
     def state_changed(self) -> None:
         self.once.state_changed()

@@ -77,9 +77,10 @@ class PosePlanner:
     def from_config(cls, cfg: PerceptionConfig) -> PosePlanner:
         """The planner with the estimator when ``estimator.predict`` is set."""
         est = cfg.estimator
+        once = EventOnce(cfg.event_repeat)
         if not est.predict:
-            return cls(cfg.target)
-        return cls(cfg.target, HandEstimator(est), est.lead, est.gap_after)
+            return cls(cfg.target, once=once)
+        return cls(cfg.target, HandEstimator(est), est.lead, est.gap_after, once=once)
 
     def state_changed(self) -> None:
         self.once.state_changed()
@@ -99,18 +100,18 @@ class PosePlanner:
         now = stamp if now is None else now
         self._heard = now
         events: list[Event] = []
-        if state is State.NO_OBJECT and score > self.cfg.object_seen_score and self.once(Event.OBJECT_SEEN):
+        if state is State.NO_OBJECT and score > self.cfg.object_seen_score and self.once(Event.OBJECT_SEEN, now):
             events.append(Event.OBJECT_SEEN)
         measured = box_pose is not None and score >= self.cfg.object_lost_score
         if self.estimator is not None:
             if measured and np.all(np.isfinite(box_pose)):
                 self._accept(box_pose, size, stamp)
             return self._bridge(state, now, events)
-        if state is State.TRACKING and score < self.cfg.object_lost_score and self.once(Event.OBJECT_LOST):
+        if state is State.TRACKING and score < self.cfg.object_lost_score and self.once(Event.OBJECT_LOST, now):
             events.append(Event.OBJECT_LOST)
         if not measured or state not in (State.TRACKING, State.MOVING):
             return events, None
-        return events, self._reactive(state, box_pose, size, events)
+        return events, self._reactive(state, box_pose, size, events, now)
 
     def on_tick(self, state: State | None, now: float) -> tuple[list[Event], Target | None]:
         """The estimator's timer: no box message for ``gap_after`` s (the hand hidden by the
@@ -130,22 +131,24 @@ class PosePlanner:
         is lost, object_lost in TRACKING (a bridged gap sends nothing)."""
         estimate = self.estimator.predict(now, ahead=self.lead)
         if estimate is None or self._held is None:
-            if state is State.TRACKING and self.once(Event.OBJECT_LOST):
+            if state is State.TRACKING and self.once(Event.OBJECT_LOST, now):
                 events.append(Event.OBJECT_LOST)
             return events, None
         if state not in (State.TRACKING, State.MOVING):
             return events, None
         pose = self._held[0].copy()
         pose[:3, 3] = estimate.position
-        return events, self._reactive(state, pose, self._held[1], events)
+        return events, self._reactive(state, pose, self._held[1], events, now)
 
-    def _reactive(self, state: State, box_pose: np.ndarray, size: np.ndarray, events: list[Event]) -> Target | None:
+    def _reactive(
+        self, state: State, box_pose: np.ndarray, size: np.ndarray, events: list[Event], now: float
+    ) -> Target | None:
         """Algorithm 2 in MOVING (appends hand_moved to ``events``), then the grasp target."""
         centre = box_pose[:3, 3]
         if state is State.MOVING:
             if self.last_centre is not None and np.linalg.norm(centre - self.last_centre) <= self.cfg.reactive_thr:
                 return None
-            if self.once(Event.HAND_MOVED):
+            if self.once(Event.HAND_MOVED, now):
                 events.append(Event.HAND_MOVED)
         target = grasp_target(box_pose, size, self.cfg)
         if target is not None:

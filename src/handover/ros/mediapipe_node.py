@@ -43,7 +43,7 @@ def main() -> None:
     detector = MediaPipeHandDetector(cfg)
     rospy.on_shutdown(detector.close)
     detector.warm_up()
-    presence = HandPresence(cfg.lost_frames)
+    presence = HandPresence(cfg.lost_frames, perception.event_repeat)
     average = PalmNormalAverage(cfg.normal_window)
     state = StateListener(presence.state_changed)
     camera = CameraInfoCache()
@@ -67,7 +67,7 @@ def main() -> None:
         except PerceptionError as exc:
             warn(str(exc))
             return
-        event = presence.update(hand is not None, state.state)
+        event = presence.update(hand is not None, state.state, msg.header.stamp.to_sec())
         if event is not None:
             send(event)
         if hand is None:
