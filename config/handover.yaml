@@ -148,7 +148,7 @@ motion:
     desk_size: [1.6, 1.6, 0.05]  # [m] desk box size x, y, thickness (its top face at desk_top)
     desk_exempt_links: [panda_link0, panda_link1]  # [link] links that stand on the desk and never count as touching it
     keepout_radius: 0.06      # [m] radius of the cylinder around the person's hand (target xy)
-    keepout_margin: 0.04      # [m] the keep-out cylinder's top is this far below the target height
+    keepout_margin: 0.06      # [m] the keep-out cylinder's top is this far below the target height (= perception.target.lift: at the object's centre; 0.04 left a 25-degree tilted grasp's open finger inside it, no IK at mark A)
     keepout_depth: 0.5        # [m] how far the keep-out cylinder reaches down from its top
     recheck_step: 0.002       # [m] largest point displacement between the states the safety re-check tests
   planner:

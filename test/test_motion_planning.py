@@ -127,3 +127,25 @@ def test_unreachable_or_colliding_targets_are_refused(planner):
         planner.to_pose(home, np.zeros(7), grasp([0.5, 0.0, -0.02]))  # inside the desk
     with pytest.raises(PlanningError, match="start"):
         planner.to_joints(SELF_COLLIDING, np.zeros(7), home)
+
+
+def test_a_tilted_lateral_grasp_clears_the_keepout(planner):
+    """Mark A of the N bags: the palm tilted 25 degrees, a long object, the grasp tilted with it.
+    With the keep-out's top 4 cm below the target the open finger sat inside it and every plan
+    failed (no collision-free IK) while the hand rested there; its top is at the object's centre
+    now (collision.keepout_margin = the target's lift), which still guards the palm beneath."""
+    from handover.perception.target import grasp_target
+
+    perception = config.load().perception
+    normal = np.array([-0.181, -0.382, 0.906])
+    axis = np.array([-0.325, 0.893, 0.311])
+    x = axis - (axis @ normal) * normal
+    x /= np.linalg.norm(x)
+    box = np.eye(4)
+    box[:3, :3] = np.column_stack((x, np.cross(normal, x), normal))
+    box[:3, 3] = [0.647, 0.194, 0.094]
+    target = grasp_target(box, np.array([0.13, 0.019, 0.019]), perception.target)
+    assert target is not None and target.lateral
+    traj = planner.to_pose(planner.robot.home, np.zeros(7), target.pose)
+    np.testing.assert_allclose(planner.robot.tcp(traj.end)[:3, 3], target.pose[:3, 3], atol=1e-3)
+    assert planner.robot.tcp(traj.end)[2, 2] > -0.95, "the grasp was not tilted with the palm"
