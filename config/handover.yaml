@@ -127,6 +127,7 @@ motion:
   baseline_thr: 0.1           # [m] Algorithm 11: target moved this far while MOVING -> the baseline sends hand_moved
   home_tolerance: 0.01        # [rad] every joint this close to home (and the trajectory over) counts as home
   joint_state_timeout: 0.2    # [s] joint states older than this stop the arm and block planning (watchdog)
+  joint_state_gap: 0.04       # [s] a longer step between two ticks counts only this much toward that timeout: the clock or this node stalled, not the controller (2 tick periods)
   tick_rate: 50.0             # [Hz] how often distances to the target and the watchdog are checked
   failure_period: 1.0         # [s] a target that cannot be planned to sends motion_failed at most this often
   joint_history: 2.0          # [s] joint states kept to interpolate the arm at a camera frame's stamp (/joint_poses)

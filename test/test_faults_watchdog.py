@@ -212,3 +212,20 @@ def test_a_slow_planner_sends_no_late_command(planner):
     assert checker.violations == [], checker.violations
     assert Event.TARGET_REACHED in loop.events
     assert np.linalg.norm(loop.tcp_track[-1] - B[:3, 3]) < BASE.motion.target_reached
+
+
+def test_a_clock_jump_is_not_a_silent_controller(planner):
+    """Sim time jumped 0.28 s in an experiment run (the bag player starved on a saturated CPU):
+    no tick ran in between, so the joint states were not missing, only not yet delivered. The
+    arm must go on; joint states really missing for the timeout, tick after tick, still stop it."""
+    w = Watched(planner)
+    start_moving(w)
+    w.loop.now += 1.5 * BASE.motion.joint_state_timeout  # the clock jumps: no tick, no joint state
+    n = len(w.loop.commands)
+    w.loop.apply(w.loop.policy.on_tick(w.loop.now))  # the tick comes before the queued joint states
+    w.run(0.2)
+    assert None not in w.loop.commands[n:], "a clock jump stopped the arm"
+    assert w.loop.fsm.state is State.MOVING and w.speeds[-1] > 0.1
+    w.loop.joint_states = False
+    w.run(BASE.motion.joint_state_timeout + 0.05)
+    assert None in w.loop.commands[n:], "silent joint states did not stop the arm"

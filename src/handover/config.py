@@ -301,6 +301,7 @@ class MotionConfig:
     baseline_thr: float
     home_tolerance: float
     joint_state_timeout: float
+    joint_state_gap: float
     tick_rate: float
     failure_period: float
     joint_history: float

@@ -35,7 +35,10 @@ state planned from is always the commanded one (held at the end of the last comm
 joint state that may be a few ticks old.
 
 Watchdogs (issue 8): stale joint states stop the arm with an empty command (the controller
-brakes; nothing is known to plan from). Stale perception (no box for
+brakes; nothing is known to plan from). Their silence is counted over the policy's own ticks,
+each step at most ``joint_state_gap``: when the clock itself jumps (sim time under a saturated
+CPU: the bag player starved for 0.28 s, measured) or this node was starved, no tick saw the
+controller silent, and its queued joint states are still to come. Stale perception (no box for
 ``watchdog.perception_timeout`` while MOVING) or no camera frame (``watchdog.frame_timeout``
 while MOVING or REACHING) stops an arm moving toward the hand with a braking trajectory within
 the limits, tells ``perception_stale`` and holds; once input is fresh again the arm resumes
@@ -100,6 +103,9 @@ class MotionPolicy:
         self._q: np.ndarray | None = None
         self._v: np.ndarray | None = None
         self._stamp = -np.inf
+        self._silent = 0.0  # [s] joint-state silence counted over ticks (see fresh)
+        self._ticked: float | None = None  # the last tick
+        self._heard = False  # a joint state since the last tick
         self._traj: Trajectory | None = None
         self._traj_start = 0.0
         self._started_seq = -1
@@ -121,6 +127,7 @@ class MotionPolicy:
 
     def on_joint_state(self, q: np.ndarray, v: np.ndarray, now: float) -> None:
         self._q, self._v, self._stamp = np.asarray(q, dtype=float), np.asarray(v, dtype=float), now
+        self._silent, self._heard = 0.0, True
 
     def on_perception(self, now: float) -> None:
         """A box arrived (/3d_object_bb, whatever its score): perception is alive."""
@@ -146,6 +153,7 @@ class MotionPolicy:
     # -- the periodic check (Algorithms 4 and 12, the watchdog, the grasp sequence) --------
     def on_tick(self, now: float) -> Actions:
         out = Actions()
+        self._silent, self._ticked, self._heard = self._silence(now), now, False
         running = self.moving(now)
         if not self.fresh(now):
             if running or self.mode is not Mode.NONE:
@@ -221,7 +229,14 @@ class MotionPolicy:
     # -- helpers ---------------------------------------------------------------------------
     def fresh(self, now: float) -> bool:
         """Joint states exist and are recent: the only condition under which the arm may move."""
-        return self._q is not None and now - self._stamp <= self.m.joint_state_timeout
+        return self._q is not None and self._silence(now) <= self.m.joint_state_timeout
+
+    def _silence(self, now: float) -> float:
+        """How long the controller has been silent, counted over ticks, each step at most
+        ``joint_state_gap`` (a longer one is the clock or this node stalling)."""
+        if self._heard or self._ticked is None:
+            return self._silent
+        return self._silent + min(now - self._ticked, self.m.joint_state_gap)
 
     def current(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """The commanded joint positions and velocities at ``t`` (what the controller tracks,
