@@ -175,6 +175,10 @@ motion:
   sim:
     rate: 125.0               # [Hz] /joint_states rate of the simulated controller (>= 100 Hz)
     start_tolerance: 0.05     # [rad] a new trajectory whose first point is this far from the current state is refused
+  clear_view:                 # issue 9: wait where the camera sees the hand (motion/waiting.py; candidates: occlusion.wait_offsets)
+    enabled: false            # [bool] after target_reached in keep_reaching, and when held on stale perception, move to the standoff hiding the fewest hand pixels
+    grow: 15                  # [px] the hand's pixels: its last keypoints' convex hull grown by this
+    min_gain: 400             # [px] a standoff is taken only when it hides at least this many hand pixels fewer than staying
   bench:
     targets: 200              # [count] targets from home in the planning benchmark
     replans: 200              # [count] replans from mid-trajectory states

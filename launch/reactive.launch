@@ -11,6 +11,7 @@
   <arg name="autostart" default="true" doc="send 'start' once the graph is up"/>
   <arg name="rate" default="1.0" doc="bag playback rate (the timing figures assume 1.0)"/>
   <arg name="predict" default="false" doc="pose_planner aims at the Kalman-filtered hand predicted ahead and bridges short perception gaps"/>
+  <arg name="clear_view" default="false" doc="after reaching, and when held on stale perception, the arm waits where the camera sees the hand (issue 9)"/>
   <arg name="reactive_thr" default="" doc="[m] override of perception.target.reactive_thr (the threshold sweep); empty = the config's"/>
   <arg name="joint_states" default="/joint_states" doc="where the robot's joint states come from (sim:=false: franka_ros's)"/>
   <arg name="camera_prefix" default="" doc="the bag's camera topics and /tf_static go out under this prefix (a filter node in between, e.g. the fault injector)"/>
@@ -23,6 +24,7 @@
   <param name="handover/motion/strategy" value="$(arg strategy)"/>
   <param name="handover/motion/profile" value="$(arg profile)"/>
   <param name="handover/perception/estimator/predict" value="$(arg predict)"/>
+  <param name="handover/motion/clear_view/enabled" value="$(arg clear_view)"/>
   <param if="$(eval reactive_thr != '')" name="handover/perception/target/reactive_thr" value="$(arg reactive_thr)" type="double"/>
 
   <!-- The robot: its model, its TF tree and (in simulation) its controller. -->

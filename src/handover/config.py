@@ -272,6 +272,15 @@ class SimControllerConfig:
 
 
 @dataclasses.dataclass(frozen=True)
+class ClearViewConfig:
+    """Issue 9: the occlusion-aware waiting pose of the motion policy."""
+
+    enabled: bool
+    grow: int
+    min_gain: int
+
+
+@dataclasses.dataclass(frozen=True)
 class BenchConfig:
     """The planning benchmark (bench_planning): workspace box and the replan offsets."""
 
@@ -314,6 +323,7 @@ class MotionConfig:
     timing: TimingConfig
     gripper: GripperConfig
     sim: SimControllerConfig
+    clear_view: ClearViewConfig
     bench: BenchConfig
 
 

@@ -35,7 +35,7 @@ class RunMeta:
     scene: str  # the bag's timing profile: fluid | rest15 | rest10 | rest5
     strategy: str  # reactive | baseline
     occlusion: bool
-    predict: bool  # the pose planner's hand-motion prediction (issue 9)
+    predict: bool  # issue 9's variant: the pose planner's prediction and the motion policy's clear view
     mode: str  # grasp | keep_reaching
     profile: str  # velocity profile: fast | thesis
     rate: float  # bag playback rate

@@ -198,7 +198,11 @@ def write_report(path: Path, cells: list[dict], records: list, cfg: Config, comm
     walls = [m.wall_seconds for m in metas]
     variants = [v for v in VARIANTS if any((c["strategy"], c["predict"]) == v for c in cells if c["exp"] != "sweep")]
     names = [VARIANTS[v][0] for v in variants]
-    predict = "on in the 'proposed + prediction' columns, off elsewhere" if ("reactive", True) in variants else "off"
+    predict = (
+        "and the clear view of issue 9 on in the 'proposed + prediction' columns, off elsewhere"
+        if ("reactive", True) in variants
+        else "off"
+    )
     lines = [
         "# Thesis experiments: results",
         "",

@@ -44,6 +44,13 @@ while MOVING or REACHING) stops an arm moving toward the hand with a braking tra
 the limits, tells ``perception_stale`` and holds; once input is fresh again the arm resumes
 toward its target. Each perception watchdog is armed by the first message of its kind (a
 graph without a camera has no targets either).
+
+Clear view (issue 9, ``clear_view.enabled``): where the arm waits decides whether the camera
+still sees the hand. After target_reached in keep_reaching, and once a hold on stale
+perception has braked, the arm moves to the standoff around the target (``occlusion.wait_offsets``)
+that hides the fewest pixels of the hand's last keypoints, when that hides ``clear_view.min_gain``
+fewer than staying. Resting there, a target within ``reactive_thr`` of the one reached is the
+hand still where it was, not a reason to go back over it.
 """
 
 from __future__ import annotations
@@ -59,6 +66,8 @@ from handover.faults import FlakyPlanner, wants_flaky_planner
 from handover.fsm import Event, State
 from handover.motion.planner import MotionPlanner, PlanningError
 from handover.motion.timing import Trajectory
+from handover.motion.waiting import HandView, least_occluding, standoff_candidates
+from handover.occlusion import ArmModel
 
 
 class Mode(enum.Enum):
@@ -119,6 +128,10 @@ class MotionPolicy:
         est = cfg.perception.estimator
         self._perception_timeout = est.gap_horizon if est.predict else cfg.watchdog.perception_timeout
         self._framed: float | None = None  # last colour frame; None = watchdog not armed
+        self._view: HandView | None = None  # the hand as last seen (clear view)
+        self._arm = ArmModel.from_config(cfg.occlusion)
+        self._rested: np.ndarray | None = None  # keep_reaching: the target reached, the arm waiting clear of it
+        self._cleared = False  # this hold has tried its clear view
 
     # -- inputs ----------------------------------------------------------------------------
     def on_state(self, state: State) -> None:
@@ -128,6 +141,10 @@ class MotionPolicy:
     def on_joint_state(self, q: np.ndarray, v: np.ndarray, now: float) -> None:
         self._q, self._v, self._stamp = np.asarray(q, dtype=float), np.asarray(v, dtype=float), now
         self._silent, self._heard = 0.0, True
+
+    def on_view(self, view: HandView) -> None:
+        """The hand's last keypoints with the camera they were seen by (clear view)."""
+        self._view = view
 
     def on_perception(self, now: float) -> None:
         """A box arrived (/3d_object_bb, whatever its score): perception is alive."""
@@ -191,12 +208,15 @@ class MotionPolicy:
             self._send(out, self.planner.stop(*self.current(self._switch(now))), self._switch(now))
             out.events.append(Event.PERCEPTION_STALE)
             out.warnings.append(why + ": stopping the arm")
-            self.mode = Mode.HELD
+            self.mode, self._cleared = Mode.HELD, False
             return True
         if self.mode is not Mode.HELD:
             return False
         if why is None and self.state in (State.MOVING, State.REACHING):
             self._go(now, out, Mode.TO_TARGET, target=self.target)  # perception is back: on to the target
+        elif not self._cleared and not self.moving(now):  # braked: maybe the arm itself hides the hand
+            self._cleared = True
+            self._clear_view(now, out)
         return True
 
     def _check_target(self, now: float, out: Actions) -> None:
@@ -209,6 +229,8 @@ class MotionPolicy:
         out.events.append(Event.TARGET_REACHED)
         if self.cfg.fsm.keep_reaching:
             self.mode = Mode.NONE
+            if self._clear_view(now, out):
+                self._rested = self.target[:3, 3].copy()
             return
         self._send(out, self.planner.stop(*self.current(self._switch(now))), self._switch(now))
         out.gripper = self._gripper(False)
@@ -225,6 +247,30 @@ class MotionPolicy:
         elif mode is Mode.HOME_THEN_TARGET and self.pending is not None and self.state is State.TRACKING:
             target, self.pending = self.pending, None
             self._go(now, out, Mode.TO_TARGET, target=target)
+
+    def _clear_view(self, now: float, out: Actions) -> bool:
+        """Move to the standoff around the target that keeps the hand in view, when staying
+        hides ``clear_view.min_gain`` hand pixels more; True when that move was sent."""
+        c = self.m.clear_view
+        if not c.enabled or self._view is None or self.target is None or not self.fresh(now):
+            return False
+        q, v = self.current(self._switch(now))
+        here = self.planner.stop(q, v).end
+        view, mask = self._view, self._view.mask(c.grow)
+        candidates = standoff_candidates(self.robot, self.target, here, self.cfg.occlusion.wait_offsets)
+        if not candidates:
+            return False
+        _, hidden_here = least_occluding([here], mask, view.intr, view.camera_in_base, self.robot, self._arm)
+        best, hidden = least_occluding(candidates, mask, view.intr, view.camera_in_base, self.robot, self._arm)
+        if hidden_here - hidden < c.min_gain:
+            return False
+        try:
+            traj, start = self._plan(now, lambda q0, v0: self.planner.to_joints(q0, v0, best))
+        except PlanningError as err:
+            out.warnings.append(f"no path to a clear view: {err}")
+            return False
+        self._send(out, traj, start)
+        return True
 
     # -- helpers ---------------------------------------------------------------------------
     def fresh(self, now: float) -> bool:
@@ -306,6 +352,7 @@ class MotionPolicy:
         self.mode = mode
         if mode is Mode.TO_TARGET:
             self.target, self._near_sent, self._started_seq = target, False, self._state_seq
+            self._rested = None
             out.events.append(Event.MOTION_STARTED)
             out.gripper = self._gripper(True)
         return True
@@ -322,6 +369,8 @@ class MotionPolicy:
         motion_started / target_reached while the hand stays still."""
         if not self.cfg.fsm.keep_reaching or self.mode is not Mode.NONE or self._q is None:
             return False
+        if self._rested is not None:  # waiting clear of the hand (clear view)
+            return float(np.linalg.norm(self._rested - target[:3, 3])) < self.cfg.perception.target.reactive_thr
         return float(np.linalg.norm(self.robot.tcp(self._q)[:3, 3] - target[:3, 3])) < self.m.target_reached
 
     def _awaiting_moving(self) -> bool:

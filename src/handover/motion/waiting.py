@@ -6,17 +6,40 @@ perception), the pose it waits in decides whether the camera still sees the hand
 renderer (Algorithm 5, :func:`handover.occlusion.hidden_pixels`) scores a configuration by the
 hand pixels it hides; :func:`least_occluding` takes the candidate hiding fewest, and
 :func:`standoff_candidates` makes candidates around a target from ``occlusion.wait_offsets``.
+The hand's pixels come from its last keypoints (:class:`HandView`, kept by the motion node):
+while the arm covers the hand MediaPipe has none newer, and those say where it still is.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from handover.camera import Intrinsics
 from handover.motion.robot import PandaRobot
 from handover.occlusion import ArmModel, hidden_pixels
+
+
+@dataclass(frozen=True)
+class HandView:
+    """What the camera last saw of the hand: its keypoints (Nx2 pixels), the intrinsics and the
+    camera optical frame in panda_link0 (4x4)."""
+
+    keypoints: np.ndarray
+    intr: Intrinsics
+    camera_in_base: np.ndarray
+
+    def mask(self, grow: int) -> np.ndarray:
+        """The hand's pixels (HxW bool): the keypoints' convex hull grown by ``grow`` px."""
+        mask = np.zeros((self.intr.height, self.intr.width), np.uint8)
+        hull = cv2.convexHull(np.round(self.keypoints).astype(np.int32).reshape(-1, 1, 2))
+        cv2.fillConvexPoly(mask, hull, 1)
+        if grow > 0:
+            mask = cv2.dilate(mask, np.ones((2 * grow + 1, 2 * grow + 1), np.uint8))
+        return mask.astype(bool)
 
 
 def least_occluding(

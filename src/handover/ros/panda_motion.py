@@ -8,6 +8,8 @@ distance checks and the watchdogs (joint states; ``3d_object_bb``
 and colour frames while the arm moves toward the hand). On every colour frame it also publishes
 ``joint_poses``: the origins of the SPEC 6 links in the camera frame, for the joint state
 interpolated at the frame's stamp, stamped with that frame's stamp (for the occlusion node).
+With ``motion.clear_view.enabled`` it keeps the hand's last ``2d_kps`` and, per frame, the
+camera they are seen by, for the strategy's clear view (issue 9).
 """
 
 from __future__ import annotations
@@ -26,8 +28,9 @@ from handover.fsm import State, parse_event
 from handover.motion.robot import ARM_JOINTS
 from handover.motion.strategies import Actions, make_policy
 from handover.motion.timing import JointHistory
-from handover.msg import BoundingBox3DStamped, PoseStampedTyped
-from handover.ros.convert import pose_to_matrix, trajectory_to_msg, transform_to_matrix
+from handover.motion.waiting import HandView
+from handover.msg import BoundingBox3DStamped, Keypoints2D, PoseStampedTyped
+from handover.ros.convert import intrinsics, pose_to_matrix, trajectory_to_msg, transform_to_matrix
 from handover.ros.params import load_config
 
 
@@ -57,6 +60,9 @@ class PandaMotionNode:
         # the images, without deserialising an image (an image queue would drop frames under load,
         # and the occlusion node would then pass those frames through undrawn).
         rospy.Subscriber("camera/aligned_depth_to_color/camera_info", CameraInfo, self.on_frame, queue_size=30)
+        self.keypoints: np.ndarray | None = None
+        if m.clear_view.enabled:
+            rospy.Subscriber("2d_kps", Keypoints2D, self.on_keypoints, queue_size=5)
         self.timer = rospy.Timer(rospy.Duration(1.0 / m.tick_rate), self.on_tick)
 
     # -- inputs ----------------------------------------------------------------------------
@@ -121,6 +127,10 @@ class PandaMotionNode:
             now = rospy.get_time()
             self.apply(self.policy.on_tick(now), now)
 
+    def on_keypoints(self, msg: Keypoints2D) -> None:
+        if len(msg.x) and len(msg.x) == len(msg.y):
+            self.keypoints = np.column_stack((msg.x, msg.y)).astype(float)
+
     def on_frame(self, msg: CameraInfo) -> None:
         stamp = msg.header.stamp
         with self.lock:
@@ -136,6 +146,10 @@ class PandaMotionNode:
             rospy.logwarn_throttle(self.warn_period, "panda_motion: no %s transform: %s", self.camera, err)
             return
         camera_from_base = transform_to_matrix(tf.transform)
+        if self.keypoints is not None:
+            view = HandView(self.keypoints, intrinsics(msg), np.linalg.inv(camera_from_base))
+            with self.lock:
+                self.policy.on_view(view)
         out = PoseArray()
         out.header.stamp, out.header.frame_id = stamp, self.camera
         for p in origins @ camera_from_base[:3, :3].T + camera_from_base[:3, 3]:

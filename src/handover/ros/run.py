@@ -191,6 +191,7 @@ def run_bag(
         f"profile:={profile}",
         f"rate:={rate}",
         f"predict:={str(predict).lower()}",
+        f"clear_view:={str(predict).lower()}",  # issue 9's variant: both of its remedies
     ]
     if reactive_thr is not None:
         args.append(f"reactive_thr:={reactive_thr}")
@@ -250,7 +251,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--profile", choices=("fast", "thesis"), default="thesis")
     p.add_argument("--rate", type=float, default=1.0)
     p.add_argument("--reactive-thr", type=float)
-    p.add_argument("--predict", action="store_true", help="the pose planner's Kalman prediction (issue 9)")
+    p.add_argument(
+        "--predict", action="store_true", help="issue 9's variant: the pose planner's prediction and the clear view"
+    )
     p.add_argument("--log", type=Path, help="roslaunch's output goes here")
     a = p.parse_args(argv)
     record = run_bag(a.bag, a.strategy, a.occlusion, a.mode, a.profile, a.rate, a.reactive_thr, a.predict, log=a.log)

@@ -1,0 +1,111 @@
+"""The clear view of issue 9 in the motion policy: in keep_reaching, the arm that reached the hand
+waits where the camera sees the hand, and stays there while the hand does not move."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from test_motion_strategies import BASE, DT, Loop
+from test_motion_waiting import ARM, CAMERA, LAB_CAMERA, _hand_at
+
+from handover.fsm import Event, State
+from handover.motion.planner import MotionPlanner
+from handover.motion.strategies import make_policy
+from handover.motion.waiting import HandView, least_occluding
+
+ON = dataclasses.replace(
+    BASE,
+    motion=dataclasses.replace(BASE.motion, clear_view=dataclasses.replace(BASE.motion.clear_view, enabled=True)),
+    fsm=dataclasses.replace(BASE.fsm, keep_reaching=True),
+)
+
+
+@pytest.fixture(scope="module")
+def planner() -> MotionPlanner:
+    return MotionPlanner(BASE.motion)
+
+
+def _view(mark: str) -> tuple[np.ndarray, HandView]:
+    """The target at a mark and the hand's keypoints there: a ring on the palm disc's edge."""
+    target, mask = _hand_at(mark)
+    v, u = np.nonzero(mask)
+    centre, radius = np.array([u.mean(), v.mean()]), (u.max() - u.min()) / 2
+    ring = [centre + radius * np.array([np.cos(a), np.sin(a)]) for a in np.linspace(0, 2 * np.pi, 21)[:-1]]
+    return target, HandView(np.array([*ring, centre]), LAB_CAMERA, CAMERA)
+
+
+def _loop(planner: MotionPlanner, view: HandView) -> Loop:
+    loop = Loop(planner, keep_reaching=True)
+    loop.policy = make_policy(ON, planner)
+    loop.policy.on_state(loop.fsm.state)
+    loop.policy.on_view(view)
+    loop.run(DT)
+    return loop
+
+
+def _hidden(planner: MotionPlanner, view: HandView, q: np.ndarray) -> int:
+    mask = view.mask(BASE.motion.clear_view.grow)
+    return least_occluding([q], mask, view.intr, view.camera_in_base, planner.robot, ARM)[1]
+
+
+def test_after_reaching_the_arm_waits_where_the_camera_sees_the_hand(planner):
+    target, view = _view("C")
+    loop = _loop(planner, view)
+    loop.target(target)
+    n = len(loop.commands)
+    loop.run(12.0, until=Event.TARGET_REACHED)
+    assert Event.TARGET_REACHED in loop.events and loop.fsm.state is State.TRACKING
+    at_target = loop.sim.state(loop.now)[0]
+    loop.run(6.0)
+    assert len(loop.commands) == n + 1, "no move to a clear view after target_reached"
+    waiting = loop.sim.state(loop.now)[0]
+    assert _hidden(planner, view, at_target) - _hidden(planner, view, waiting) >= BASE.motion.clear_view.min_gain
+    for _ in range(5):  # the hand stays: its targets do not pull the arm back over it
+        loop.target(target)
+        loop.run(0.2)
+    assert len(loop.commands) == n + 1 and loop.events.count(Event.MOTION_STARTED) == 1
+    moved = target.copy()
+    moved[1, 3] += 0.1
+    loop.target(moved)  # the hand moved on: the arm follows
+    assert loop.events[-1] == Event.MOTION_STARTED and len(loop.commands) == n + 2
+
+
+def test_without_clear_view_the_arm_stays_over_the_hand(planner):
+    target, view = _view("C")
+    loop = Loop(planner, keep_reaching=True)
+    loop.policy.on_view(view)
+    loop.target(target)
+    n = len(loop.commands)
+    loop.run(15.0)
+    assert Event.TARGET_REACHED in loop.events and len(loop.commands) == n
+
+
+def test_a_hold_over_the_hand_moves_to_a_clear_view_and_resumes(planner):
+    """The camera goes quiet as the arm arrives over the hand: the watchdog brakes, then the arm
+    backs off to where it would not hide the hand; with frames back it goes on to the target."""
+    from test_faults_watchdog import Watched
+
+    target, view = _view("C")
+    w = Watched(planner)
+    cfg = dataclasses.replace(ON, fsm=BASE.fsm)
+    w.loop.policy = make_policy(cfg, planner)
+    w.loop.policy.on_state(w.loop.fsm.state)
+    w.loop.policy.on_view(view)
+    w.run(0.1)
+    w.loop.target(target)
+    while np.linalg.norm(w.loop.tcp_track[-1] - target[:3, 3]) > 0.2:  # cut while closing in
+        w.run(DT)
+    w.frames = False
+    n = len(w.loop.commands)
+    w.run(BASE.watchdog.frame_timeout + 4.0)
+    assert Event.PERCEPTION_STALE in w.loop.events
+    assert len(w.loop.commands) == n + 2, "a brake, then the move to a clear view"
+    held = w.loop.sim.state(w.loop.now)[0]
+    assert _hidden(planner, view, held) < BASE.motion.clear_view.min_gain
+    w.frames = True
+    w.seen = len(w.loop.events)
+    w.run(10.0, until=Event.TARGET_REACHED)
+    assert Event.TARGET_REACHED in w.loop.events[w.seen :]
+    assert w.checker.violations == [], w.checker.violations
