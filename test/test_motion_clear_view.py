@@ -61,6 +61,8 @@ def test_after_reaching_the_arm_waits_where_the_camera_sees_the_hand(planner):
     loop.run(6.0)
     assert len(loop.commands) == n + 1, "no move to a clear view after target_reached"
     waiting = loop.sim.state(loop.now)[0]
+    planner.robot.set_keepout(target[:3, 3])  # the way there keeps out of the hand
+    assert not any(planner.robot.touches(q) for q in loop.commands[-1].positions)
     assert _hidden(planner, view, at_target) - _hidden(planner, view, waiting) >= BASE.motion.clear_view.min_gain
     for _ in range(5):  # the hand stays: its targets do not pull the arm back over it
         loop.target(target)

@@ -194,9 +194,11 @@ class FlakyPlanner:
         self._maybe_fail()
         return self.planner.to_pose(q, v, target)
 
-    def to_joints(self, q: np.ndarray, v: np.ndarray, goal: np.ndarray) -> Trajectory:
+    def to_joints(
+        self, q: np.ndarray, v: np.ndarray, goal: np.ndarray, keepout: np.ndarray | None = None
+    ) -> Trajectory:
         self._maybe_fail()
-        return self.planner.to_joints(q, v, goal)
+        return self.planner.to_joints(q, v, goal, keepout)
 
     def _maybe_fail(self) -> None:
         if self.cfg.planner_delay > 0:

@@ -120,9 +120,14 @@ class MotionPlanner:
             raise PlanningError(f"no collision-free IK solution for the target at {np.round(target[:3, 3], 3)}")
         return stop.then(time_parameterize(self.paths.plan(stop.end, goal), self.limits, self.cfg.timing))
 
-    def to_joints(self, q: np.ndarray, v: np.ndarray, goal: np.ndarray) -> Trajectory:
-        """From (q, v) to the joint state ``goal`` (home); the hand's keep-out is lifted."""
+    def to_joints(
+        self, q: np.ndarray, v: np.ndarray, goal: np.ndarray, keepout: np.ndarray | None = None
+    ) -> Trajectory:
+        """From (q, v) to the joint state ``goal``: home with the hand's keep-out lifted, or a
+        waiting pose near the hand with the keep-out under ``keepout`` (xyz) kept."""
         stop = self.stop(q, v)
-        self.robot.set_keepout(None)
+        self.robot.set_keepout(keepout)
+        if keepout is not None and not self.robot.is_valid(stop.end):
+            self.robot.set_keepout(None)  # as in to_pose: the hand came in under the arm
         path = self.paths.plan(stop.end, np.asarray(goal, dtype=float))
         return stop.then(time_parameterize(path, self.limits, self.cfg.timing))

@@ -265,7 +265,8 @@ class MotionPolicy:
         if hidden_here - hidden < c.min_gain:
             return False
         try:
-            traj, start = self._plan(now, lambda q0, v0: self.planner.to_joints(q0, v0, best))
+            hand = self.target[:3, 3]
+            traj, start = self._plan(now, lambda q0, v0: self.planner.to_joints(q0, v0, best, keepout=hand))
         except PlanningError as err:
             out.warnings.append(f"no path to a clear view: {err}")
             return False
