@@ -263,6 +263,7 @@ evaluation:
     exp1: {scene: fluid, mode: grasp}            # 4.2.1: follow fluid motion, grasp at the end; counts observed poses
     exp2: {scene: rest15, mode: keep_reaching}   # 4.2.2: 15 s per pose, no grasp; counts reached poses
     exp3: {scene: rest10, mode: keep_reaching}   # 4.2.3: 15 s then 10 s per pose, no grasp; counts reached poses
+    exp4: {scene: rest5, mode: keep_reaching}    # issue 9 (not in the thesis): 15 s then 5 s per pose, no grasp; counts reached poses
 
 watchdog:
   perception_timeout: 0.5   # [s] no /3d_object_bb (or target) this long while MOVING -> the arm stops (motion strategies)

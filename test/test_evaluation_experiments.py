@@ -109,3 +109,15 @@ def test_report_shows_prediction_beside_proposed_and_baseline(tmp_path):
     assert "| exp2 | no | 1/2 | 2/2 | 0/2 |" in text
     assert "| N | ball | 1 | 0 | 2 | 0 | 2 |" in text  # missed: proposed, + prediction, baseline; thesis
     assert "P = proposed + prediction" in text
+
+
+def test_rest5_is_experiment_4_and_reported_without_a_thesis_figure(tmp_path):
+    specs = plan(CFG, ["exp4"], "yes", "reactive", "thesis", 1.0, ("N",), ("ball",), predict="yes")
+    assert [(s.scene, s.mode, s.occluded, s.predict) for s in specs] == [("rest5", "keep_reaching", True, True)]
+    records = [(specs[0], record(tcp=[above(A, 5.0)], commands=[command(1.0, A)], meta={"predict": True}))]
+    table = cells(CFG, records)
+    path = tmp_path / "experiments.md"
+    write_report(path, table, records, CFG, "--exp 4 --occlusion yes --predict yes")
+    text = path.read_text()
+    assert "| exp4 | yes | 1/2 | - (not in the thesis) | - |" in text
+    assert "### exp4, with occlusion" in text

@@ -443,12 +443,13 @@ class ExperimentConfig:
 
 @dataclasses.dataclass(frozen=True)
 class ExperimentsConfig:
-    """The threshold sweep (thesis 3.6) and experiments 1-3 (thesis 4.2)."""
+    """The threshold sweep (thesis 3.6), experiments 1-3 (thesis 4.2) and the harder rest5 one."""
 
     sweep: ExperimentConfig
     exp1: ExperimentConfig
     exp2: ExperimentConfig
     exp3: ExperimentConfig
+    exp4: ExperimentConfig
 
 
 @dataclasses.dataclass(frozen=True)

@@ -10,8 +10,8 @@ themselves are the only part that needs ROS, and they are subprocesses: this mod
 Which bags and which FSM mode each experiment uses is in ``evaluation.experiments``:
 exp1 = fluid bags in grasp mode (the thesis measured total time to the grasp), exp2 = rest15
 and exp3 = rest10 in keep_reaching mode (4.2.2: "the event triggering the robot to grasp ...
-was disabled"); the sweep = fluid bags, reactive strategy, no occlusion, each reactive_thr of
-``evaluation.thresholds``.
+was disabled"), exp4 = rest5 in keep_reaching mode (issue 9's harder profile); the sweep =
+fluid bags, reactive strategy, no occlusion, each reactive_thr of ``evaluation.thresholds``.
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ from handover.evaluation.record import RunRecord
 from handover.evaluation.report import write_report
 from handover.scene import OBJECTS, TRAJECTORIES, HandPath
 
-EXPERIMENTS = ("sweep", "exp1", "exp2", "exp3")
+EXPERIMENTS = ("sweep", "exp1", "exp2", "exp3", "exp4")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -244,7 +244,7 @@ def _parser() -> argparse.ArgumentParser:
         "--exp",
         nargs="+",
         default=["1", "2", "3"],
-        help="experiments: 1 2 3 and/or sweep (threshold tuning, tables 3.1-3.3)",
+        help="experiments: 1 2 3 4 (rest5, issue 9) and/or sweep (threshold tuning, tables 3.1-3.3)",
     )
     p.add_argument("--occlusion", choices=("no", "yes", "both"), default="both")
     p.add_argument("--strategy", choices=("reactive", "baseline", "both"), default="both")
@@ -270,7 +270,7 @@ def main(argv: list[str] | None = None) -> int:
     ev = cfg.evaluation
     exps = [e if e == "sweep" else f"exp{e.removeprefix('exp')}" for e in a.exp]
     if any(e not in EXPERIMENTS for e in exps):
-        _parser().error(f"--exp takes 1 2 3 sweep, not {a.exp}")
+        _parser().error(f"--exp takes 1 2 3 4 sweep, not {a.exp}")
     bag_dir, run_dir = _resolve(a.bags or ev.bag_dir), _resolve(a.runs or ev.run_dir)
     out = _resolve(a.out or ev.results_dir)
     runs = plan(

@@ -91,6 +91,11 @@ def _pick(cells: list[dict], exp: str, occluded: bool) -> dict[tuple[str, bool],
     return {v: here[v] for v in VARIANTS if v in here}
 
 
+def _sections(cells: list[dict]) -> list[tuple[str, bool]]:
+    """(experiment, occluded) pairs that have cells, in order (the sweep has its own section)."""
+    return sorted({(c["exp"], c["occluded"]) for c in cells if c["exp"] != "sweep"})
+
+
 def _experiment_section(exp: str, occluded: bool, cells: list[dict], variants: list[tuple[str, bool]]) -> list[str]:
     pick = _pick(cells, exp, occluded)
     if not pick:
@@ -99,7 +104,7 @@ def _experiment_section(exp: str, occluded: bool, cells: list[dict], variants: l
     names = [VARIANTS[v][0] for v in variants]
     counts = next(iter(pick.values()))["counts"]
     miss = "not observed" if counts == "observed" else "missed"
-    tables = thesis.EXPERIMENT_TABLES[(exp, occluded)]
+    tables = thesis.EXPERIMENT_TABLES.get((exp, occluded), (None,) * 4)  # exp4 (rest5): no thesis figure
     bags = _bags(list(pick.values()))
     title = f"### {exp}{', with occlusion' if occluded else ', no occlusion'}"
     out = [title, ""]
@@ -221,22 +226,25 @@ def write_report(path: Path, cells: list[dict], records: list, cfg: Config, comm
         "thesis baseline | pose comp. [s] ours | planning [s] ours | total [s] ours | reaction [s] ours |",
         "|---" * (10 + len(names) - 2) + "|",
     ]
-    for (exp, occluded), (t_prop, t_base) in thesis.TOTALS.items():
+    for exp, occluded in _sections(cells):
         pick = _pick(cells, exp, occluded)
-        if not pick:
-            continue
         ours = [f"{pick[v]['reached']}/{pick[v]['total']}" if v in pick else "-" for v in variants]
         times = [
             " / ".join(_fmt(pick[v][k]) for v in variants if v in pick)
             for k in ("pose_computation", "planning", "total_time", "reaction")
         ]
-        bags = _bags(list(pick.values()))
-        ref = thesis.TABLES[thesis.EXPERIMENT_TABLES[(exp, occluded)][3]]
-        n = 4 * len(bags)
-        here = [n - sum(ref[b][k] for b in bags) for k in (0, 1)]
+        theirs = ["- (not in the thesis)", "-"]
+        if (exp, occluded) in thesis.TOTALS:
+            bags = _bags(list(pick.values()))
+            ref = thesis.TABLES[thesis.EXPERIMENT_TABLES[(exp, occluded)][3]]
+            n = 4 * len(bags)
+            here = [n - sum(ref[b][k] for b in bags) for k in (0, 1)]
+            totals = thesis.TOTALS[exp, occluded]
+            theirs = [f"{totals[0]}/36 ({here[0]:.0f}/{n} on these bags)", f"{totals[1]}/36 ({here[1]:.0f}/{n})"]
         lines.append(
-            f"| {exp} | {'yes' if occluded else 'no'} | {' | '.join(ours)} | {t_prop}/36 ({here[0]:.0f}/{n}"
-            f" on these bags) | {t_base}/36 ({here[1]:.0f}/{n}) | " + " | ".join(times) + " |"
+            f"| {exp} | {'yes' if occluded else 'no'} | {' | '.join(ours)} | {' | '.join(theirs)} | "
+            + " | ".join(times)
+            + " |"
         )
     lines += [
         "",
@@ -262,7 +270,7 @@ def write_report(path: Path, cells: list[dict], records: list, cfg: Config, comm
         "## Per bag, in the thesis's table shape",
         "",
     ]
-    for exp, occluded in thesis.TOTALS:
+    for exp, occluded in _sections(cells):
         lines += _experiment_section(exp, occluded, cells, variants)
     lines += _sweep_section(cells)
     plots = sorted(p.name for p in (path.parent / "plots").glob("*.png"))
