@@ -42,7 +42,7 @@ class Watched:
             if actions.stop:
                 self.checker.check(None, self.loop.now, self.loop.now)
             if actions.trajectory is not None:
-                self.checker.check(actions.trajectory, self.loop.now)
+                self.checker.check(actions.trajectory, actions.start, self.loop.now)
             apply(actions)
 
         self.loop.apply = checked
@@ -229,3 +229,20 @@ def test_a_clock_jump_is_not_a_silent_controller(planner):
     w.loop.joint_states = False
     w.run(BASE.motion.joint_state_timeout + 0.05)
     assert None in w.loop.commands[n:], "silent joint states did not stop the arm"
+
+
+def test_the_arm_carries_on_when_joint_states_come_back(planner):
+    """exp2 N-ball with occlusion: joint states went stale 3 s into the run, the arm stopped,
+    and with the hand resting there was no new target: it stood still for 12 s and missed the
+    mark. Back from a stop on stale joint states, the arm must go on to its target by itself."""
+    w = Watched(planner)
+    start_moving(w)
+    w.loop.joint_states = False
+    w.run(BASE.motion.joint_state_timeout + 0.1)
+    assert w.loop.commands[-1] is None, "no stop on stale joint states"
+    w.loop.joint_states = True
+    w.seen = len(w.loop.events)
+    w.run(12.0, until=Event.TARGET_REACHED)
+    assert Event.TARGET_REACHED in w.loop.events[w.seen :], "the arm did not carry on to the target"
+    assert np.linalg.norm(w.loop.tcp_track[-1] - A[:3, 3]) < BASE.motion.target_reached
+    assert w.checker.violations == [], w.checker.violations

@@ -35,7 +35,8 @@ state planned from is always the commanded one (held at the end of the last comm
 joint state that may be a few ticks old.
 
 Watchdogs (issue 8): stale joint states stop the arm with an empty command (the controller
-brakes; nothing is known to plan from). Their silence is counted over the policy's own ticks,
+brakes; nothing is known to plan from); when they are back the arm carries on with what it was
+doing (to the target, home). Their silence is counted over the policy's own ticks,
 each step at most ``joint_state_gap``: when the clock itself jumps (sim time under a saturated
 CPU: the bag player starved for 0.28 s, measured) or this node was starved, no tick saw the
 controller silent, and its queued joint states are still to come. Stale perception (no box for
@@ -115,6 +116,7 @@ class MotionPolicy:
         self._silent = 0.0  # [s] joint-state silence counted over ticks (see fresh)
         self._ticked: float | None = None  # the last tick
         self._heard = False  # a joint state since the last tick
+        self._resume: Mode | None = None  # what stale joint states stopped, to carry on with
         self._traj: Trajectory | None = None
         self._traj_start = 0.0
         self._started_seq = -1
@@ -176,8 +178,13 @@ class MotionPolicy:
             if running or self.mode is not Mode.NONE:
                 out.stop = True
                 out.warnings.append("joint states missing or stale: stopping the arm")
+                if self.mode is not Mode.NONE:
+                    self._resume = self.mode
                 self.mode = Mode.NONE
             self._traj = None  # the controller brakes by itself: what it commands is not known
+            return out
+        if self._resume is not None:
+            self._carry_on(now, out)
             return out
         if self._perception_watchdog(now, out):
             return out
@@ -188,6 +195,19 @@ class MotionPolicy:
         elif not running and self.mode in (Mode.TO_HOME, Mode.HOME_AFTER_GRASP, Mode.HOME_THEN_TARGET):
             self._arrived_home(now, out)
         return out
+
+    def _carry_on(self, now: float, out: Actions) -> None:
+        """Joint states are back: go on with what their loss stopped (issue 8: the handover
+        resumes), unless the FSM has moved on since (a new target then plans by itself)."""
+        mode, self._resume = self._resume, None
+        if mode is Mode.TO_TARGET and self.state in (State.MOVING, State.REACHING):
+            self._go(now, out, Mode.TO_TARGET, target=self.target)
+        elif mode is Mode.HELD:
+            self.mode = Mode.HELD  # still waiting for perception, which resumes it
+        elif mode is Mode.GRASPING:
+            self.mode = Mode.GRASPING  # the hand closes on its own; then home
+        elif mode in (Mode.TO_HOME, Mode.HOME_AFTER_GRASP, Mode.HOME_THEN_TARGET):
+            self._go(now, out, mode, home=True)
 
     def stale_perception(self, now: float) -> str | None:
         """Why the arm must not move on toward the hand now (issue 8), or None."""
