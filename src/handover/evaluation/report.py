@@ -224,7 +224,7 @@ def write_report(path: Path, cells: list[dict], records: list, cfg: Config, comm
         "",
         "| experiment | occlusion | " + " | ".join(f"{n} (ours)" for n in names) + " | thesis proposed | "
         "thesis baseline | pose comp. [s] ours | planning [s] ours | total [s] ours | reaction [s] ours |",
-        "|---" * (10 + len(names) - 2) + "|",
+        "|---" * (8 + len(names)) + "|",
     ]
     for exp, occluded in _sections(cells):
         pick = _pick(cells, exp, occluded)
