@@ -149,3 +149,17 @@ def test_a_tilted_lateral_grasp_clears_the_keepout(planner):
     traj = planner.to_pose(planner.robot.home, np.zeros(7), target.pose)
     np.testing.assert_allclose(planner.robot.tcp(traj.end)[:3, 3], target.pose[:3, 3], atol=1e-3)
     assert planner.robot.tcp(traj.end)[2, 2] > -0.95, "the grasp was not tilted with the palm"
+
+
+def test_a_grasp_half_a_turn_about_the_approach_is_reached_without_turning_the_wrist(planner):
+    """A long object whose axis reads a few degrees the other side of the canonical one turns
+    the target half a turn; the parallel gripper grasps it as well as it is: without the
+    choice the wrist turned 3 rad, 12 s at the thesis's scaling."""
+    mp = MotionPlanner(CFG, planner.robot, "thesis")
+    target = grasp([0.74, 0.04, 0.15], yaw=1.5)
+    q = planner.robot.ik(target, planner.robot.home)
+    turned = target @ np.diag([-1.0, -1.0, 1.0, 1.0])
+    traj = mp.to_pose(q, np.zeros(7), turned)
+    assert np.max(np.abs(traj.end - q)) < 0.05
+    assert traj.duration < 0.5
+    np.testing.assert_allclose(planner.robot.tcp(traj.end)[:3, 3], target[:3, 3], atol=1e-3)

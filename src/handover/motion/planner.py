@@ -109,13 +109,14 @@ class MotionPlanner:
         return stop_trajectory(q, v, self.limits, self.cfg.timing)
 
     def to_pose(self, q: np.ndarray, v: np.ndarray, target: np.ndarray) -> Trajectory:
-        """From (q, v) to the TCP at the 4x4 ``target`` (keep-out under it), via the joints nearest q."""
+        """From (q, v) to the TCP at the 4x4 ``target`` (keep-out under it) or at its half turn
+        about the approach axis, whichever joints the slowest joint reaches soonest."""
         stop = self.stop(q, v)
         self.robot.set_keepout(target[:3, 3])
         if not self.robot.is_valid(stop.end):
             # the hand moved in under the arm: a keep-out around the arm would only trap it
             self.robot.set_keepout(None)
-        goal = self.robot.ik(target, stop.end)
+        goal = self.robot.ik(target, stop.end, half_turn=True, weights=1.0 / self.limits.velocity)
         if goal is None:
             raise PlanningError(f"no collision-free IK solution for the target at {np.round(target[:3, 3], 3)}")
         return stop.then(time_parameterize(self.paths.plan(stop.end, goal), self.limits, self.cfg.timing))

@@ -146,28 +146,34 @@ class PandaRobot:
     def within_limits(self, q: np.ndarray) -> bool:
         return bool(np.all(q >= self.lower) and np.all(q <= self.upper))
 
-    def ik(self, target: np.ndarray, seed: np.ndarray) -> np.ndarray | None:
+    def ik(
+        self, target: np.ndarray, seed: np.ndarray, half_turn: bool = False, weights: np.ndarray | None = None
+    ) -> np.ndarray | None:
         """Joints that put the TCP at the 4x4 ``target``, collision-free, nearest to ``seed``.
 
-        The seed (the current joints) is tried first so that a replan keeps the arm's branch;
-        only when it fails are random restarts tried, and of the solutions they find the one
-        nearest the seed wins. None when no attempt converges. The restarts are drawn afresh
-        from ``ik.seed`` on every call: the same question gets the same answer, whatever was
-        asked before (a replay, or a test that fails, can be reproduced).
+        With ``half_turn`` the target turned half a turn about its z (the approach axis) is as
+        good: the parallel gripper grasps the same either way, and of the two the wrist may
+        need one or nearly a full turn (3 rad take 12 s at the thesis's 0.1 scaling). Nearest
+        means the least max over joints of |q - seed| x ``weights`` (1 / velocity gives the
+        slowest joint's travel time). The seed (the current joints) is tried first so that a
+        replan keeps the arm's branch; only when no target converges from it are random
+        restarts tried. None when no attempt converges. The restarts are drawn afresh from
+        ``ik.seed`` on every call: the same question gets the same answer, whatever was asked
+        before (a replay, or a test that fails, can be reproduced).
         """
-        goal = pin.SE3(np.asarray(target, dtype=float))
-        q = self._solve(goal, np.asarray(seed, dtype=float))
-        if q is not None:
-            return q
-        found = []
-        rng = np.random.default_rng(self.cfg.ik.seed)
-        for _ in range(self.cfg.ik.restarts):
-            q = self._solve(goal, rng.uniform(self.lower, self.upper))
-            if q is not None:
-                found.append(q)
+        seed = np.asarray(seed, dtype=float)
+        goals = [pin.SE3(np.asarray(target, dtype=float))]
+        if half_turn:
+            goals.append(goals[0] * pin.SE3(np.diag([-1.0, -1.0, 1.0]), np.zeros(3)))
+        scale = np.ones_like(seed) if weights is None else np.asarray(weights, dtype=float)
+        found = [q for goal in goals if (q := self._solve(goal, seed)) is not None]
+        if not found:
+            rng = np.random.default_rng(self.cfg.ik.seed)
+            starts = [rng.uniform(self.lower, self.upper) for _ in range(self.cfg.ik.restarts)]
+            found = [q for start in starts for goal in goals if (q := self._solve(goal, start)) is not None]
         if not found:
             return None
-        return min(found, key=lambda s: float(np.linalg.norm(s - seed)))
+        return min(found, key=lambda s: float(np.max(np.abs(s - seed) * scale)))
 
     def _solve(self, goal: pin.SE3, q: np.ndarray) -> np.ndarray | None:
         """Damped least squares on the 6D error in the TCP frame, joints clamped to their limits."""
