@@ -128,8 +128,11 @@ class PandaMotionNode:
             self.apply(self.policy.on_tick(now), now)
 
     def on_keypoints(self, msg: Keypoints2D) -> None:
-        if len(msg.x) and len(msg.x) == len(msg.y):
-            self.keypoints = np.column_stack((msg.x, msg.y)).astype(float)
+        if not len(msg.x) or len(msg.x) != len(msg.y):
+            rospy.logwarn_throttle(self.warn_period, "panda_motion: 2d_kps with %d x and %d y values ignored",
+                                   len(msg.x), len(msg.y))
+            return
+        self.keypoints = np.column_stack((msg.x, msg.y)).astype(float)
 
     def on_frame(self, msg: CameraInfo) -> None:
         stamp = msg.header.stamp
