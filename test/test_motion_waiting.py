@@ -71,3 +71,10 @@ def test_least_occluding_refuses_bad_input(robot):
         least_occluding([], mask, LAB_CAMERA, CAMERA, robot, ARM)
     with pytest.raises(ValueError):
         least_occluding([HOME], mask[:100], LAB_CAMERA, CAMERA, robot, ARM)
+
+
+def test_a_standoff_keeps_the_wrist_of_a_target_reached_half_turned(robot):
+    target, _ = _hand_at("C")
+    turned = robot.ik(target @ np.diag([-1.0, -1.0, 1.0, 1.0]), HOME)  # the arm at the target, half turned
+    for q in standoff_candidates(robot, target, turned, CFG.occlusion.wait_offsets):
+        assert np.max(np.abs(q - turned)) < 1.5, "a standoff turns the wrist round"

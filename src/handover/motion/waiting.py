@@ -69,8 +69,9 @@ def standoff_candidates(
     robot: PandaRobot, target: np.ndarray, seed: np.ndarray, offsets: Sequence[float]
 ) -> list[np.ndarray]:
     """Collision-free joints (nearest ``seed``) with the TCP at the 4x4 ``target`` moved by each
-    (x, y, z) triple of ``offsets`` [m, panda_link0], orientation kept, in that order; offsets
-    the arm cannot reach are left out."""
+    (x, y, z) triple of ``offsets`` [m, panda_link0], orientation kept or turned half a turn
+    about the approach axis, whichever is nearer (the planner may have reached the target
+    turned), in that order; offsets the arm cannot reach are left out."""
     triples = np.asarray(offsets, dtype=float)
     if triples.ndim != 1 or len(triples) % 3:
         raise ValueError(f"offsets must be x, y, z triples, got {len(triples)} numbers")
@@ -78,7 +79,7 @@ def standoff_candidates(
     for offset in triples.reshape(-1, 3):
         pose = np.array(target, dtype=float)
         pose[:3, 3] += offset
-        q = robot.ik(pose, seed)
+        q = robot.ik(pose, seed, half_turn=True)
         if q is not None:
             out.append(q)
     return out
