@@ -214,3 +214,20 @@ def test_missing_joint_states_never_plan(planner):
     loop.policy.on_state(State.TRACKING)
     loop.target(A)
     assert loop.commands == [] and loop.events[-1] == Event.MOTION_FAILED
+
+
+def test_a_target_that_moved_on_before_moving_arrives_is_taken(planner):
+    """motion_started is out, /state still says TRACKING: a target within reactive_thr of the
+    one taken is not a change, a farther one (the pose planner's last, which it will compare the
+    hand with in MOVING) is planned to at once."""
+    loop = Loop(planner)
+    policy = loop.policy  # its state is not told of MOVING: the /state message is still on its way
+    assert Event.MOTION_STARTED in policy.on_target(A, loop.now).events
+    near = A.copy()
+    near[0, 3] += 0.5 * BASE.perception.target.reactive_thr
+    assert policy.on_target(near, loop.now).trajectory is None
+    far = A.copy()
+    far[0, 3] += 2 * BASE.perception.target.reactive_thr
+    out = policy.on_target(far, loop.now)
+    assert out.trajectory is not None and Event.MOTION_STARTED in out.events
+    np.testing.assert_allclose(policy.target, far)

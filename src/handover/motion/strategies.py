@@ -398,13 +398,21 @@ class MotionPolicy:
         """motion_started is out but no /state has arrived since: a target now is not a change."""
         return self.mode is Mode.TO_TARGET and self._started_seq == self._state_seq
 
+    def _moved_on(self, target: np.ndarray) -> bool:
+        """``target`` is more than ``reactive_thr`` from the one the arm is going to."""
+        return float(np.linalg.norm(target[:3, 3] - self.target[:3, 3])) > self.cfg.perception.target.reactive_thr
+
 
 class ReactiveStrategy(MotionPolicy):
     """The proposed strategy: replan from the current state (Algorithms 3, 8, 9)."""
 
     def on_target(self, target: np.ndarray, now: float) -> Actions:
         out = Actions()
-        if self.state is not State.TRACKING or self._awaiting_moving():
+        # While motion_started awaits its MOVING, the pose planner may still send targets; it
+        # will compare the hand with its last one (Algorithm 2), not with the one the arm took,
+        # so one farther than reactive_thr must be taken: ignored, the arm would finish where
+        # the hand had left (exp1 Z-ball with prediction: a grasp 11 cm short of mark 3).
+        if self.state is not State.TRACKING or (self._awaiting_moving() and not self._moved_on(target)):
             return out
         if self.mode in (Mode.GRASPING, Mode.HOME_AFTER_GRASP) or self._already_there(target):
             return out
