@@ -76,6 +76,7 @@ def test_sweep_report_has_one_column_per_threshold_beside_tables_3_1_to_3_3(tmp_
     text = path.read_text()
     assert "tables 3.1-3.3" in text and "| 1.5 cm | 3 cm | 5 cm | 7 cm |" in text
     assert "| N | ball | 0.500 | 0.500 | 0.500 | 0.500 | 0.063 | 0.051 | 0.096 | 0.032 |" in text  # ours, table 3.1
+    assert "## Poses reached" not in text, "an empty goal table for a sweep alone"
 
 
 def test_prediction_is_a_variant_of_the_reactive_strategy_only():

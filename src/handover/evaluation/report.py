@@ -193,6 +193,42 @@ def _sweep_section(cells: list[dict]) -> list[str]:
     return out
 
 
+def _summary(cells: list[dict], variants: list[tuple], names: list[str]) -> list[str]:
+    """The goal table: marks reached per variant beside the thesis's, with the timing means."""
+    lines = [
+        "## Poses reached (exp1: observed) out of the poses visited, beside the thesis (SPEC 9)",
+        "",
+        "| experiment | occlusion | " + " | ".join(f"{n} (ours)" for n in names) + " | thesis proposed | "
+        "thesis baseline | pose comp. [s] ours | planning [s] ours | total [s] ours | reaction [s] ours |",
+        "|---" * (8 + len(names)) + "|",
+    ]
+    for exp, occluded in _sections(cells):
+        pick = _pick(cells, exp, occluded)
+        ours = [f"{pick[v]['reached']}/{pick[v]['total']}" if v in pick else "-" for v in variants]
+        times = [
+            " / ".join(_fmt(pick[v][k]) for v in variants if v in pick)
+            for k in ("pose_computation", "planning", "total_time", "reaction")
+        ]
+        theirs = ["- (not in the thesis)", "-"]
+        if (exp, occluded) in thesis.TOTALS:
+            bags = _bags(list(pick.values()))
+            ref = thesis.TABLES[thesis.EXPERIMENT_TABLES[(exp, occluded)][3]]
+            n = 4 * len(bags)
+            here = [n - sum(ref[b][k] for b in bags) for k in (0, 1)]
+            totals = thesis.TOTALS[exp, occluded]
+            theirs = [f"{totals[0]}/36 ({here[0]:.0f}/{n} on these bags)", f"{totals[1]}/36 ({here[1]:.0f}/{n})"]
+        lines.append(
+            f"| {exp} | {'yes' if occluded else 'no'} | {' | '.join(ours)} | {' | '.join(theirs)} | "
+            + " | ".join(times)
+            + " |"
+        )
+    return lines + [
+        "",
+        f"Timing columns: {' / '.join(names)} means over every figure of every run of the cell.",
+        "",
+    ]
+
+
 def write_report(path: Path, cells: list[dict], records: list, cfg: Config, command: str) -> None:
     """experiments.md: the goal cells beside the thesis's, the definitions, the per-bag tables, the plots."""
     metas = [r.meta for _, r in records]
@@ -220,36 +256,10 @@ def write_report(path: Path, cells: list[dict], records: list, cfg: Config, comm
         f"of bag (start-up, playback, shutdown); runs that did not end with the bag: "
         f"{sum(m.ended != 'bag_end' for m in metas)}.",
         "",
-        "## Poses reached (exp1: observed) out of the poses visited, beside the thesis (SPEC 9)",
-        "",
-        "| experiment | occlusion | " + " | ".join(f"{n} (ours)" for n in names) + " | thesis proposed | "
-        "thesis baseline | pose comp. [s] ours | planning [s] ours | total [s] ours | reaction [s] ours |",
-        "|---" * (8 + len(names)) + "|",
     ]
-    for exp, occluded in _sections(cells):
-        pick = _pick(cells, exp, occluded)
-        ours = [f"{pick[v]['reached']}/{pick[v]['total']}" if v in pick else "-" for v in variants]
-        times = [
-            " / ".join(_fmt(pick[v][k]) for v in variants if v in pick)
-            for k in ("pose_computation", "planning", "total_time", "reaction")
-        ]
-        theirs = ["- (not in the thesis)", "-"]
-        if (exp, occluded) in thesis.TOTALS:
-            bags = _bags(list(pick.values()))
-            ref = thesis.TABLES[thesis.EXPERIMENT_TABLES[(exp, occluded)][3]]
-            n = 4 * len(bags)
-            here = [n - sum(ref[b][k] for b in bags) for k in (0, 1)]
-            totals = thesis.TOTALS[exp, occluded]
-            theirs = [f"{totals[0]}/36 ({here[0]:.0f}/{n} on these bags)", f"{totals[1]}/36 ({here[1]:.0f}/{n})"]
-        lines.append(
-            f"| {exp} | {'yes' if occluded else 'no'} | {' | '.join(ours)} | {' | '.join(theirs)} | "
-            + " | ".join(times)
-            + " |"
-        )
+    if variants:  # experiments 1-4; a sweep alone has only its own tables
+        lines += _summary(cells, variants, names)
     lines += [
-        "",
-        f"Timing columns: {' / '.join(names)} means over every figure of every run of the cell.",
-        "",
         "## Definitions (handover.evaluation.metrics, fixed)",
         "",
         metrics_mod.__doc__.strip(),
