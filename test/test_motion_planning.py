@@ -7,7 +7,7 @@ import pytest
 
 from handover import config
 from handover.motion.planner import MotionPlanner, PlanningError
-from handover.motion.robot import JOINT_POSE_FRAMES, panda_files
+from handover.motion.robot import HALF_TURN, JOINT_POSE_FRAMES, panda_files
 from handover.motion.timing import Limits, stop_trajectory
 
 CFG = config.load().motion
@@ -158,7 +158,7 @@ def test_a_grasp_half_a_turn_about_the_approach_is_reached_without_turning_the_w
     mp = MotionPlanner(CFG, planner.robot, "thesis")
     target = grasp([0.74, 0.04, 0.15], yaw=1.5)
     q = planner.robot.ik(target, planner.robot.home)
-    turned = target @ np.diag([-1.0, -1.0, 1.0, 1.0])
+    turned = target @ HALF_TURN
     traj = mp.to_pose(q, np.zeros(7), turned)
     assert np.max(np.abs(traj.end - q)) < 0.05
     assert traj.duration < 0.5

@@ -10,7 +10,7 @@ import pytest
 from handover.camera import Intrinsics
 from handover.config import load
 from handover.geometry import quaternion_to_matrix
-from handover.motion.robot import PandaRobot
+from handover.motion.robot import HALF_TURN, PandaRobot
 from handover.motion.waiting import least_occluding, standoff_candidates
 from handover.occlusion import ArmModel
 from handover.scene.scene import camera_in_base
@@ -75,6 +75,6 @@ def test_least_occluding_refuses_bad_input(robot):
 
 def test_a_standoff_keeps_the_wrist_of_a_target_reached_half_turned(robot):
     target, _ = _hand_at("C")
-    turned = robot.ik(target @ np.diag([-1.0, -1.0, 1.0, 1.0]), HOME)  # the arm at the target, half turned
+    turned = robot.ik(target @ HALF_TURN, HOME)  # the arm at the target, half turned
     for q in standoff_candidates(robot, target, turned, CFG.occlusion.wait_offsets):
         assert np.max(np.abs(q - turned)) < 1.5, "a standoff turns the wrist round"

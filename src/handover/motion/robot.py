@@ -26,6 +26,8 @@ FINGER_JOINTS = ("panda_finger_joint1", "panda_finger_joint2")
 # The frames whose origins /joint_poses carries, in the order the occlusion node draws (SPEC 6).
 JOINT_POSE_FRAMES = tuple(f"panda_link{i}" for i in range(9)) + ("panda_hand", "panda_leftfinger")
 _DESK, _KEEPOUT = "desk", "hand_keepout"
+# A half turn about the TCP's z (the approach axis): the parallel gripper grasps the same either way.
+HALF_TURN = np.diag([-1.0, -1.0, 1.0, 1.0])
 
 
 @dataclass(frozen=True)
@@ -164,7 +166,7 @@ class PandaRobot:
         seed = np.asarray(seed, dtype=float)
         goals = [pin.SE3(np.asarray(target, dtype=float))]
         if half_turn:
-            goals.append(goals[0] * pin.SE3(np.diag([-1.0, -1.0, 1.0]), np.zeros(3)))
+            goals.append(goals[0] * pin.SE3(HALF_TURN))
         scale = np.ones_like(seed) if weights is None else np.asarray(weights, dtype=float)
         found = [q for goal in goals if (q := self._solve(goal, seed)) is not None]
         if not found:
