@@ -189,7 +189,7 @@ motion:
     stop_min_speed: 0.001     # [rad/s] joint speeds below this count as standing still (no stop segment)
     rescale_rounds: 4         # [count] uniform slow-downs tried when TOPP-RA's samples break a limit between its grid points
     rescale_margin: 0.002     # [fraction] extra slow-down per rescaling, so that resampling cannot land a hair over the limit
-    command_lead: 0.12        # [s] a command starts this far after it is computed, from the commanded state then (covers planning + transport)
+    command_lead: 0.06        # [s] a command starts this far after it is computed, from the commanded state then (covers planning + transport)
     lead_margin: 1.5          # [-] when a plan takes longer than command_lead, the next commands lead by this times its duration
   gripper:
     open_width: 0.04          # [m] finger opening (each finger) before a grasp

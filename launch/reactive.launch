@@ -19,6 +19,8 @@
   <arg name="camera_prefix" default="/" doc="the bag's camera topics and /tf_static go out under this namespace (a filter node in between, e.g. the fault injector)"/>
   <arg name="camera_topics" default="/camera/color/image_raw /camera/aligned_depth_to_color/image_raw /camera/aligned_depth_to_color/camera_info /tf_static"
        doc="the bag topics the graph reads (the ground truth in a generated bag is for the evaluator only)"/>
+  <arg name="perception_nice" default="5"
+       doc="niceness of the image nodes (nice -n): under load the arm's command path (panda_motion, the controller) runs first; 0 = the same priority"/>
   <!-- Derived values, not arguments: whether a bag is played, whether the threshold is overridden. -->
   <arg name="replay" value="$(eval bag not in ('', 'live'))"/>
   <arg name="thr_override" value="$(eval reactive_thr not in ('', 'config'))"/>
@@ -84,17 +86,17 @@
   <node if="$(eval camera == 'realsense' and bag in ('', 'live'))" pkg="handover" type="realsense" name="realsense" output="screen"/>
 
   <!-- Perception (SPEC 4, 5); a perception node that dies is restarted, the arm's watchdog holds meanwhile -->
-  <node if="$(arg occlusion)" pkg="handover" type="occlusion" name="occlusion" output="screen"/>
-  <node pkg="handover" type="mediapipe" name="mediapipe" output="screen" respawn="true">
+  <node if="$(arg occlusion)" pkg="handover" type="occlusion" name="occlusion" launch-prefix="nice -n $(arg perception_nice)" output="screen"/>
+  <node pkg="handover" type="mediapipe" name="mediapipe" launch-prefix="nice -n $(arg perception_nice)" output="screen" respawn="true">
     <param name="occlusion" value="$(arg occlusion)"/>
   </node>
-  <node pkg="handover" type="object_extractor" name="object_extractor" output="screen" respawn="true">
+  <node pkg="handover" type="object_extractor" name="object_extractor" launch-prefix="nice -n $(arg perception_nice)" output="screen" respawn="true">
     <param name="occlusion" value="$(arg occlusion)"/>
   </node>
-  <node pkg="handover" type="bounding_box_compute" name="bounding_box_compute" output="screen" respawn="true"/>
+  <node pkg="handover" type="bounding_box_compute" name="bounding_box_compute" launch-prefix="nice -n $(arg perception_nice)" output="screen" respawn="true"/>
   <node pkg="handover" type="pose_planner" name="pose_planner" output="screen" respawn="true"/>
   <!-- what perception made of each frame, drawn on it; works only while rviz (or anyone) watches -->
-  <node pkg="handover" type="perception_overlay" name="perception_overlay" output="screen" respawn="true">
+  <node pkg="handover" type="perception_overlay" name="perception_overlay" launch-prefix="nice -n $(arg perception_nice)" output="screen" respawn="true">
     <param name="occlusion" value="$(arg occlusion)"/>
   </node>
 

@@ -66,3 +66,15 @@ def test_a_bag_against_the_simulation_keeps_sim_time(bag):
     assert cfg.params["/handover/motion/robot/interface"].value == "sim"
     player = next(n for n in cfg.nodes if n.name == "player")
     assert (player.package, player.type) == ("rosbag", "play") and "--clock" in player.args
+
+
+def test_the_image_nodes_yield_the_cpu_to_the_arms_command_path():
+    """On a loaded machine a command must reach the controller before its start: the image
+    nodes run niced, the motion node, the controller and the clock at normal priority."""
+    cfg = launch_config("sim:=true", "occlusion:=true")
+    prefix = {n.name: n.launch_prefix or "" for n in cfg.nodes}
+    images = {"occlusion", "mediapipe", "object_extractor", "bounding_box_compute", "perception_overlay"}
+    assert {prefix[n] for n in images} == {"nice -n 5"}
+    assert not any(prefix[n] for n in ("panda_motion", "sim_controller", "fsm", "pose_planner", "timer"))
+    same = {n.name: n.launch_prefix for n in launch_config("sim:=true", "perception_nice:=0").nodes}
+    assert same["mediapipe"] == "nice -n 0"

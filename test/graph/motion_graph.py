@@ -7,6 +7,7 @@ import unittest
 import numpy as np
 import rospy
 import tf2_ros
+from controller_verdicts import ControllerVerdicts
 from geometry_msgs.msg import PoseStamped
 from handover.msg import PoseStampedTyped
 from sensor_msgs.msg import JointState
@@ -34,6 +35,7 @@ class MotionGraph(unittest.TestCase):
         cls.joint_states, cls.commands, cls.events, cls.states = [], [], [], []
         rospy.Subscriber("/joint_states", JointState, cls.keep(cls.joint_states, wall=True), queue_size=500)
         rospy.Subscriber(cls.cfg.motion.command_topic, JointTrajectory, cls.keep(cls.commands), queue_size=50)
+        cls.controller = ControllerVerdicts(cls.cfg.motion.command_topic, cls.cfg.liveness.period)
         rospy.Subscriber("/event", String, cls.keep(cls.events), queue_size=100)
         rospy.Subscriber("/state", String, cls.keep(cls.states), queue_size=100)
         cls.event_pub = rospy.Publisher("/event", String, queue_size=10)
@@ -97,10 +99,12 @@ class MotionGraph(unittest.TestCase):
         return pose
 
     def check_limits(self, since: float) -> None:
-        """Every command, in order, as the controller received it: within the Panda's joint
-        range and the profile's velocity and acceleration limits, continuous at each switch."""
+        """Every command, in order: within the Panda's joint range and the profile's velocity
+        and acceleration limits, continuous at its stamp's switch; and the controller refused
+        none (one that came too late for its switch)."""
         with self.lock:
-            commands = [(t, m) for t, m in self.commands if t >= since]
-        for received, msg in commands:
-            self.checker.check(msg_to_trajectory(msg, ARM_JOINTS), msg.header.stamp.to_sec(), received)
+            commands = [m for t, m in self.commands if t >= since]
+        for msg in commands:
+            self.checker.check(msg_to_trajectory(msg, ARM_JOINTS), msg.header.stamp.to_sec())
+        self.assertEqual(self.controller.refused(), {}, "commands the controller refused")
         self.assertEqual(self.checker.violations, [])

@@ -3,7 +3,8 @@
 Subscribes the JointTrajectory command topic (``motion.command_topic``) and the gripper's
 width command, publishes ``joint_states`` (arm and both fingers) from a rospy.Timer at
 ``motion.sim.rate``. A command a real Panda would reject, or a width that is not finite, is
-refused with a log line (SimulatedController). Time is rospy time, so it follows /clock when a
+refused (SimulatedController): one throttled log line per kind of reason, counted on the
+node's liveness under the command topic. Time is rospy time, so it follows /clock when a
 bag plays with --clock. The lab's robot PC, interfaces and rates as franka_ros has them, is
 the fake_robot_pc node.
 """
@@ -31,10 +32,10 @@ class SimControllerNode:
         cfg = config.motion
         robot = PandaRobot(cfg)
         self.controller = SimulatedController(cfg, robot.lower, robot.upper)
-        self.warn_period = cfg.failure_period
         self.time_jump = config.inputs.time_jump
         self.health = health = NodeHealth(NAME, config.liveness)
         self.pub = health.publisher(topics.JOINT_STATES, JointState, queue_size=10)
+        self.command_topic, self.gripper_topic = cfg.command_topic, cfg.gripper.topic
         # tcp_nodelay: a command is spliced in at its stamp, so nothing may hold it back in TCP
         health.subscribe(cfg.command_topic, JointTrajectory, self.on_command, queue_size=5, tcp_nodelay=True)
         health.subscribe(cfg.gripper.topic, Float64, self.on_gripper, queue_size=5)
@@ -46,17 +47,18 @@ class SimControllerNode:
         try:
             traj = msg_to_trajectory(msg, ARM_JOINTS)
         except ValueError as err:
-            rospy.logwarn_throttle(self.warn_period, "sim_controller: bad trajectory, stopping: %s", err)
-            traj = None
+            self.controller.command(None, now, now)
+            self.health.refuse(self.command_topic, f"bad trajectory, stopping: {err}")
+            return
         start = msg.header.stamp.to_sec() or now
         refused = self.controller.command(traj, start, now)
         if refused:
-            rospy.logwarn_throttle(self.warn_period, "sim_controller: %s; stopping", refused)
+            self.health.refuse(self.command_topic, f"{refused}; stopping")
 
     def on_gripper(self, msg: Float64) -> None:
         refused = self.controller.grip(msg.data, rospy.get_time())
         if refused:
-            rospy.logwarn_throttle(self.warn_period, "sim_controller: %s", refused)
+            self.health.refuse(self.gripper_topic, refused)
 
     def on_timer(self, event: rospy.timer.TimerEvent) -> None:
         # Under /use_sim_time the clock moves in /clock steps (the launch plays at 250 Hz): a tick
