@@ -5,10 +5,12 @@ from __future__ import annotations
 import dataclasses
 import json
 
+import pytest
 from evaluation_records import A, D, above, command, record, small_hand, truth, with_hand
 
 from handover import config
 from handover.evaluation.experiments import cells, main, plan
+from handover.evaluation.metrics import median, p95
 from handover.evaluation.report import write_report
 
 CFG = config.load()
@@ -58,6 +60,22 @@ def test_report_puts_ours_beside_the_thesis(tmp_path):
     assert "thesis table 4.11" in text
     assert "| N | ball | 0 | 1 | 0 | 2 |" in text  # missed: ours proposed, baseline; thesis proposed, baseline
     assert "Reached** (experiments 2 and 3" in text  # the definitions are repeated
+
+
+def test_cells_and_report_give_the_reaction_spread_beside_its_mean(tmp_path):
+    """The reaction target is a median and a p95 per cell: one figure is all three; the report's
+    spread table has a row per cell."""
+    table = cells(CFG, _records())
+    reactive = next(c for c in table if c.variant.strategy == "reactive")
+    assert reactive.reaction_median == reactive.reaction_p95 == reactive.reaction == pytest.approx(1.1)
+    path = tmp_path / "experiments.md"
+    write_report(path, table, _records(), CFG, "--exp 2")
+    assert "| exp2 | no | proposed | 1.100 | 1.100 | - |" in path.read_text()
+
+
+def test_the_p95_lies_between_the_median_and_the_largest():
+    values = [0.1, 0.2, 0.3, 0.4, 1.0]
+    assert median(values) == 0.3 and p95(values) == pytest.approx(0.88) and p95([0.2]) == 0.2 and p95([]) is None
 
 
 def test_report_only_without_records_says_so(tmp_path, capsys):

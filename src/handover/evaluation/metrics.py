@@ -110,6 +110,17 @@ def mean(values: list[float]) -> float | None:
     return statistics.fmean(values) if values else None
 
 
+def median(values: list[float]) -> float | None:
+    return statistics.median(values) if values else None
+
+
+def p95(values: list[float]) -> float | None:
+    """The 95th percentile (inclusive method: within the values' range); the value itself for one."""
+    if len(values) < 2:
+        return values[0] if values else None
+    return statistics.quantiles(values, n=20, method="inclusive")[-1]
+
+
 @dataclasses.dataclass(frozen=True)
 class BagResult:
     """One run of a cell: its bag's figures (times are means over the run's figures)."""
@@ -196,6 +207,10 @@ class Cell:
     hand_contact: int | None = None
     timeout: int | None = None
     failed_grasp: int | None = None
+    # the spread of the reaction latency and of the time to handover over every figure of every run
+    reaction_median: float | None = None  # [s]
+    reaction_p95: float | None = None  # [s]
+    handover_median: float | None = None  # [s]
 
     @classmethod
     def from_dict(cls, data: dict) -> Cell:
@@ -226,6 +241,9 @@ class Cell:
             reaction=mean([x for m in metrics for x in m.reactions]),
             per_run=per_run,
             handover_time=mean([x for m in metrics for x in m.handover]),
+            reaction_median=median(reactions := [x for m in metrics for x in m.reactions]),
+            reaction_p95=p95(reactions),
+            handover_median=median([x for m in metrics for x in m.handover]),
             min_separation=_extreme([r.min_separation for r in per_run], min),
             peak_tool_speed=_extreme([r.peak_tool_speed for r in per_run], max),
             **{k: _total([getattr(r, k) for r in per_run]) for k in ("protective_stop", "contacts", *Outcome)},

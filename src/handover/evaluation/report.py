@@ -9,7 +9,7 @@ from pathlib import Path
 from handover.config import Config, EvaluationConfig
 from handover.evaluation import metrics as metrics_mod
 from handover.evaluation import safety, thesis
-from handover.evaluation.metrics import BagResult, Cell, RunMetrics, evaluate, mean
+from handover.evaluation.metrics import BagResult, Cell, RunMetrics, evaluate, mean, median, p95
 from handover.evaluation.record import RunRecord
 from handover.evaluation.variant import Variant
 from handover.scene import OBJECTS, SCENE_TRAJECTORIES
@@ -20,8 +20,7 @@ def _seconds(values: list[float]) -> str:
         return "none"
     if len(values) == 1:
         return f"{values[0]:.3f} s"
-    p95 = statistics.quantiles(values, n=20, method="inclusive")[-1]
-    return f"mean {mean(values):.3f} s, median {statistics.median(values):.3f} s, p95 {p95:.3f} s (n={len(values)})"
+    return f"mean {mean(values):.3f} s, median {median(values):.3f} s, p95 {p95(values):.3f} s (n={len(values)})"
 
 
 def _visit_lines(metrics: RunMetrics, t0: float) -> list[str]:
@@ -308,9 +307,27 @@ def _summary(cells: list[Cell], variants: list[tuple], names: list[str]) -> list
             + " | ".join(times)
             + " |"
         )
+    spread = [
+        "Reaction latency (hand starts to move -> new trajectory) and time to handover (hand_seen ->",
+        "fingers closed), median and p95 over every figure of every run of the cell:",
+        "",
+        "| experiment | occlusion | variant | reaction median [s] | reaction p95 [s] | to handover median [s] |",
+        "|---|---|---|---|---|---|",
+    ]
+    for exp, occlusion in _sections(cells):
+        pick = _pick(cells, exp, occlusion)
+        for v, name in zip(variants, names, strict=True):
+            if v in pick:
+                c = pick[v]
+                figures = (c.reaction_median, c.reaction_p95, c.handover_median)
+                spread.append(
+                    f"| {exp} | {'yes' if occlusion else 'no'} | {name} | " + " | ".join(map(_fmt, figures)) + " |"
+                )
     return lines + [
         "",
         f"Timing columns: {' / '.join(names)} means over every figure of every run of the cell.",
+        "",
+        *spread,
         "",
     ]
 
