@@ -322,6 +322,15 @@ safety:                     # separation monitoring and contact limits near the 
     finger_ratio: 0.5       # [x knuckle spacing] radius of the fingers' spheres: half a finger's width (~1 cm)
     forearm_length: 0.25    # [m] the forearm's chain of spheres from the wrist toward the elbow (a forearm is 0.25-0.30 m to the elbow)
     forearm_radius: 0.045   # [m] radius of the forearm's spheres (half a forearm's width at the wrist end and beyond)
+    forearm_halfwidth: 0.08 # [m] half-width, at the wrist's depth, of the image strip searched for the forearm beyond the wrist (away from the middle knuckle); wide enough for a bent wrist, and a flat background filling it is not elongated
+    forearm_rows: 40        # [count] depth samples along the strip, from the wrist out to forearm_length at the wrist's depth (~6 mm apart: a forearm sloping up to ~60 deg away from the camera steps less than forearm_depth_step between them) ...
+    forearm_columns: 15     # [count] ... and across it
+    forearm_depth_step: 0.03  # [m] largest depth change between neighbouring samples on the forearm's surface: the forearm is what the wrist reaches through such steps, the background behind it (a wall, the desk under a raised hand) lies a bigger step away
+    forearm_min_points: 60  # [count] fewer forearm samples (of the rows x columns): not seen
+    forearm_min_extent: 0.08  # [m] the samples must reach this far from the wrist along their axis: a wrist stub is no forearm
+    forearm_min_elongation: 2.0  # [ratio] first to second singular value of the samples: a limb is long and thin, a surface filling the strip is not
+    forearm_max_bend: 75.0  # [deg] largest angle between the forearm and the knuckle-to-wrist direction (a wrist bends up to ~70-80 deg)
+    forearm_max_turn: 30.0  # [deg] the second look along the forearm found (its strip centred on it) replaces the first when its axis turns this much at most; more, it took in something else (the body behind)
     sensing_uncertainty: 0.02  # [m] Z_d of ISO/TS 15066 5.5.4, added to every radius: keypoint depth (D415 2.4 mm at 1 m) + MediaPipe landmark error (~1 cm) + camera calibration (~1 cm)
     velocity_window: 0.2    # [s] the hand's velocity is the slope of its palm centres over this long (perception/person.py); a longer gap between seen hands restarts it at 0 (unknown)
   separation:               # speed and separation monitoring, ISO/TS 15066 5.5.4 (ISO 10218-2:2025): S_p = v_h (T_r + T_s) + v_r T_r + S_s + C + Z_d + Z_r, S_s each capsule's braking distance, Z_d in the spheres' radii

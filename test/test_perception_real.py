@@ -20,6 +20,7 @@ from handover.camera import Intrinsics
 from handover.config import load
 from handover.perception import PerceptionError
 from handover.perception.hands import MediaPipeHandDetector, hand_position, judge_offer, palm_plane_from_depth
+from handover.perception.person import forearm_direction, lift_keypoints
 from handover.perception.recording import held, read_folder, run_chain
 from handover.scene import camera_in_base
 
@@ -166,3 +167,45 @@ def test_the_hand_depth_of_a_real_clip_never_lands_on_the_wall(clip):
         detector.close()
     print(f"{clip.name}: knuckle pixel on the wall in {on_wall} frames; {read} hand depths read, {refused} refused")
     assert on_wall >= 3 and refused >= 3 and read >= 25
+
+
+def _angle(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.degrees(np.arccos(np.clip(a @ b / (np.linalg.norm(a) * np.linalg.norm(b)), -1.0, 1.0))))
+
+
+@pytest.mark.parametrize("clip", CLIPS, ids=lambda p: p.name.split("__")[-1])
+def test_the_forearm_of_a_real_clip_is_found_along_the_arm(clip):
+    """The person reaches in from the right, the bare forearm in full view: wherever the hand's
+    depth is read, the forearm is found, pointing away from the fingers, turning little from one
+    frame to the next, and mostly along the arm the depth shows (the wrist keypoint may sit at the
+    arm's edge, so that the line from it runs off a thin arm now and then)."""
+    person = load().safety.person
+    detector = MediaPipeHandDetector(CFG.hands)
+    lifted, found, on_arm, turns, previous = 0, 0, 0, [], None
+    try:
+        for i, (rgb, depth) in enumerate(read_folder(clip)):
+            hand = detector.detect(rgb, i / CLIP_RATE)
+            try:
+                points = lift_keypoints(depth, CLIP_INTR, hand.keypoints, CFG.extractor) if hand else None
+            except PerceptionError:
+                points = None
+            forearm = None if points is None else forearm_direction(depth, CLIP_INTR, hand.keypoints, points, person)
+            lifted += points is not None
+            if forearm is not None:
+                found += 1
+                assert _angle(forearm, points[12] - points[0]) > 90  # away from the (curled) fingers
+                # half way to the elbow, the depth image shows the arm: its pixel's depth is the point's
+                half = points[0] + 0.5 * person.forearm_length * forearm
+                u, v = CLIP_INTR.project(half).astype(int)
+                on_arm += bool(abs(depth[v, u] - half[2]) < 0.05)
+                if previous is not None:
+                    turns.append(_angle(forearm, previous))
+            previous = forearm
+    finally:
+        detector.close()
+    print(
+        f"{clip.name}: forearm in {found} of {lifted} frames whose hand has depth, {on_arm} of them along the "
+        f"arm; turn between frames median {np.median(turns):.1f} deg, max {np.max(turns):.1f} deg"
+    )
+    assert found >= 0.9 * lifted and lifted >= 25 and on_arm >= 0.8 * found
+    assert np.median(turns) < 5.0 and np.max(turns) < 20.0

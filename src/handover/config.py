@@ -587,6 +587,15 @@ class PersonConfig:
     finger_ratio: float
     forearm_length: float
     forearm_radius: float
+    forearm_halfwidth: float
+    forearm_rows: int
+    forearm_columns: int
+    forearm_depth_step: float
+    forearm_min_points: int
+    forearm_min_extent: float
+    forearm_min_elongation: float
+    forearm_max_bend: float
+    forearm_max_turn: float
     sensing_uncertainty: float
     velocity_window: float
 

@@ -14,9 +14,9 @@ import numpy as np
 
 from handover.config import PersonConfig
 
-# MediaPipe's hand landmarks: the wrist, the knuckles (MCP) of index..pinky, and each finger's
-# chain from its base to its tip.
-WRIST, KNUCKLES = 0, (5, 9, 13, 17)
+# MediaPipe's hand landmarks: the wrist, the knuckles (MCP) of index..pinky, the middle finger's
+# knuckle, and each finger's chain from its base to its tip.
+WRIST, KNUCKLES, MIDDLE_KNUCKLE = 0, (5, 9, 13, 17), 9
 FINGERS = ((0, 1, 2, 3, 4), (5, 6, 7, 8), (9, 10, 11, 12), (13, 14, 15, 16), (17, 18, 19, 20))
 PALM = tuple((WRIST, k) for k in KNUCKLES) + tuple(zip(KNUCKLES[:-1], KNUCKLES[1:], strict=True))
 PALM_CENTRE = (WRIST, *KNUCKLES)

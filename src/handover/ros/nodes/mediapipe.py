@@ -13,8 +13,8 @@ colour); a frame whose depth is unusable keeps the world-landmark normal.
 
 Every detected hand, offered or not, whose keypoints the depth places also goes out as the
 person's geometry (``person_geometry``, handover.perception.person: the keypoints lifted with the
-depth as spheres, the palm and its velocity, in the image's frame) for the separation monitor
-and rviz. The forearm is not among them: MediaPipe gives no forearm landmark.
+depth as spheres, the forearm's where the depth shows it beyond the wrist, the palm and its
+velocity, in the image's frame) for the separation monitor and rviz.
 """
 
 from __future__ import annotations
