@@ -363,6 +363,7 @@ inputs:                     # what every node accepts at its boundary (ros/valid
   max_image_side: 4096      # [px] largest image (and camera_info) width or height accepted
   focal_range: [50.0, 20000.0]  # [px] fx and fy accepted in camera_info (a D415 at 640x480: 615)
   max_distance: 20.0        # [m] a pose, point or box size farther than this from its frame's origin is refused (the lab is a few metres)
+  max_spheres: 1000         # [-] a person geometry with more spheres than this is refused (a hand and its forearm are ~100; the separation monitor's tick grows with the count)
   unit_tolerance: 0.01      # [-] a quaternion or a unit direction (/hand_plane) whose norm is further than this from 1 is refused
   joint_position_bound: 6.2832  # [rad] a joint position beyond this either way is refused (no Panda joint turns a full turn)
   joint_velocity_margin: 0.5    # [fraction] a joint velocity beyond (1 + this) x motion.velocity_limits is refused

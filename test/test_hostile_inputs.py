@@ -272,6 +272,10 @@ def test_the_persons_geometry_passes_its_message_unchanged():
         ({"palm": Point(1e6, 0.0, 0.0)}, "palm"),
         ({"velocity": Vector3(float("inf"), 0.0, 0.0)}, "velocity"),
         ({"header": Header(frame_id="")}, "frame_id"),
+        (
+            {"centers": [Point(0.0, 0.0, 0.6)] * (INPUTS.max_spheres + 1), "radii": [0.02] * (INPUTS.max_spheres + 1)},
+            "spheres, more than",
+        ),
     ],
 )
 def test_a_malformed_person_geometry_is_refused_with_its_reason(change, reason):
@@ -354,7 +358,7 @@ def test_the_storm_is_seeded_serialisable_and_never_a_valid_command_in_disguise(
     again = [[s.kind for s in v] for v in storm(base, 600, seed=3, now=lambda: now)]
     assert [[s.kind for s in v] for v in volleys] == again
     shots = [s for v in volleys for s in v if s.kind]
-    assert len(shots) == 600 and len({s.topic for s in shots}) == 13
+    assert len(shots) == 600 and len({s.topic for s in shots}) == 14
     for shot in (s for v in volleys for s in v):
         shot.msg.serialize(io.BytesIO())
     for shot in shots:
@@ -371,3 +375,9 @@ def test_the_storm_is_seeded_serialisable_and_never_a_valid_command_in_disguise(
             with pytest.raises(InputError):
                 validate.stamp(shot.msg.header, now.to_sec(), INPUTS)
                 validate.box(shot.msg, INPUTS)
+        elif shot.topic == topics.PERSON and shot.msg.header.frame_id == "hostile_frame":
+            assert min(c.z for c in shot.msg.centers) > 10.0  # tf refuses it; were it read, far from the arm
+        elif shot.topic == topics.PERSON:
+            with pytest.raises(InputError):
+                validate.stamp(shot.msg.header, now.to_sec(), INPUTS)
+                validate.person(shot.msg, INPUTS)

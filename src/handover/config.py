@@ -656,6 +656,7 @@ class InputsConfig:
     max_image_side: int
     focal_range: tuple[float, ...]
     max_distance: float
+    max_spheres: int
     unit_tolerance: float
     joint_position_bound: float
     joint_velocity_margin: float

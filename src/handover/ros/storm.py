@@ -7,7 +7,7 @@ bounding_box_compute). The companions' depth reads nothing (a covered lens): val
 no hand or object in it, so the storm never starts a handover itself. Every malformed message
 serialises (an attacker or a broken driver can put it on the wire), and none is a valid command
 in disguise: no event a node would act on, no finite target in range, no joint state a node may
-take for the arm's. ``kind`` says what is wrong with it, for the table.
+take for the arm's, no person geometry near the arm. ``kind`` says what is wrong with it, for the table.
 """
 
 from __future__ import annotations
@@ -21,15 +21,17 @@ import numpy as np
 import rospy
 from geometry_msgs.msg import Pose, PoseArray, PoseStamped, TransformStamped, Vector3Stamped
 from sensor_msgs.msg import CameraInfo, Image, JointState
-from std_msgs.msg import String
+from std_msgs.msg import Header, String
 from tf2_msgs.msg import TFMessage
 
 from handover.config import Config
 from handover.fsm import parse_event
 from handover.motion.robot import ARM_JOINTS
 from handover.msg import BoundingBox3DStamped, Keypoints2D, PoseStampedTyped
+from handover.msg import PersonGeometry as PersonGeometryMsg
 from handover.ros import topics
-from handover.ros.convert import camera_info, depth_to_image, matrix_to_pose, rgb_to_image
+from handover.ros.convert import camera_info, depth_to_image, matrix_to_pose, person_to_msg, rgb_to_image
+from handover.safety.person import PersonGeometry
 from handover.scene import Scene
 from handover.scene.scene import camera_in_base
 
@@ -48,6 +50,7 @@ TYPES = {
     topics.BOX: BoundingBox3DStamped,
     topics.TARGET_TYPED: PoseStampedTyped,
     topics.JOINT_POSES: PoseArray,
+    topics.PERSON: PersonGeometryMsg,
 }
 TOPICS = tuple(TYPES)
 NAN, INF = float("nan"), float("inf")
@@ -395,6 +398,55 @@ def _joint_poses(base: Base, rng: np.random.Generator, stamp: rospy.Time) -> lis
     return [Shot(topics.JOINT_POSES, _stamped(msg, stamp, base.camera_frame), kind)]
 
 
+def _person(base: Base, rng: np.random.Generator, stamp: rospy.Time) -> list[Shot]:
+    msg = _spheres(base, rng, 90)  # a hand's spheres
+    n = len(msg.radii)
+    frame = base.camera_frame
+    choice = int(rng.integers(10))
+    if choice == 0:
+        if rng.random() < 0.5:
+            msg.centers, msg.radii, kind = [], [], "no sphere"
+        else:
+            msg.radii, kind = msg.radii[: int(rng.integers(n))], "fewer radii than centres"
+    elif choice == 1:
+        msg.radii[int(rng.integers(n))] = float(rng.choice([NAN, INF, 0.0, -0.02]))
+        kind = "radius not finite, zero or negative"
+    elif choice == 2:
+        msg.radii[int(rng.integers(n))], kind = 1e30, "radius 1e30 m"  # float32 holds it
+    elif choice == 3:
+        centre = msg.centers[int(rng.integers(n))]
+        setattr(centre, str(rng.choice(["x", "y", "z"])), float(rng.choice([NAN, INF, -INF])))
+        kind = "centre not finite"
+    elif choice == 4:
+        msg.centers[int(rng.integers(n))].z, kind = 1e200, "a centre 1e200 m away"
+    elif choice == 5:
+        msg, kind = _spheres(base, rng, int(rng.choice([2000, 20000]))), "too many spheres"  # beyond inputs.max_spheres
+    elif choice == 6:
+        setattr(msg.palm, str(rng.choice(["x", "y", "z"])), float(rng.choice([NAN, INF, 1e200])))
+        kind = "palm not finite or 1e200 m"
+    elif choice == 7:
+        setattr(msg.velocity, str(rng.choice(["x", "y", "z"])), float(rng.choice([NAN, INF, -INF])))
+        kind = "velocity not finite"
+    elif choice == 8:
+        if rng.random() < 0.5:
+            frame, kind = _bad_frame(rng, frame)
+        else:
+            frame, kind = "hostile_frame", "a frame tf does not know"
+        for centre in msg.centers:
+            centre.z += 15.0  # far from the arm however the frame is read
+    else:
+        stamp, kind = stamp + rospy.Duration(1e6), "stamped in the future"
+        msg.radii[0] = -0.02  # never a geometry a node may take
+    return [Shot(topics.PERSON, _stamped(msg, stamp, frame), kind)]
+
+
+def _spheres(base: Base, rng: np.random.Generator, n: int) -> PersonGeometryMsg:
+    """``n`` valid spheres scattered around the hand, at rest."""
+    hand = base.hand[:3, 3]
+    person = PersonGeometry(hand + rng.normal(0.0, 0.03, (n, 3)), np.full(n, 0.03), hand, np.zeros(3), "", 0.0)
+    return person_to_msg(person, Header())
+
+
 def _blank(base: Base) -> Image:
     """The companions' depth: the camera's size, every pixel without a reading."""
     return depth_to_image(np.zeros_like(base.depth))
@@ -425,4 +477,5 @@ _VOLLEYS: dict[str, Callable[[Base, np.random.Generator, rospy.Time], list[Shot]
     topics.BOX: _box,
     topics.TARGET_TYPED: _target,
     topics.JOINT_POSES: _joint_poses,
+    topics.PERSON: _person,
 }

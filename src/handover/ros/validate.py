@@ -148,17 +148,19 @@ def box(msg: BoundingBox3DStamped, cfg: InputsConfig) -> tuple[str, np.ndarray, 
 
 
 def person(msg: PersonGeometryMsg, cfg: InputsConfig) -> PersonGeometry:
-    """The person's geometry: a frame, at least one sphere, as many radii as centres, centres
-    and palm finite and within ``max_distance``, radii positive and within it, the velocity
-    finite."""
+    """The person's geometry: a frame, 1..``max_spheres`` spheres, as many radii as centres,
+    centres and palm finite and within ``max_distance``, radii positive and within it, the
+    velocity finite."""
     frame = frame_id(msg.header.frame_id)
     if not msg.centers or len(msg.centers) != len(msg.radii):
         raise InputError(f"{len(msg.centers)} sphere centres and {len(msg.radii)} radii")
+    if len(msg.centers) > cfg.max_spheres:
+        raise InputError(f"{len(msg.centers)} spheres, more than {cfg.max_spheres}")
     centers = points(np.array([(c.x, c.y, c.z) for c in msg.centers], dtype=float), cfg)
     radii = np.array(msg.radii, dtype=float)
     bad = radii[~((radii > 0) & (radii <= cfg.max_distance))]
     if len(bad):
-        raise InputError(f"a sphere radius {bad[0]!r} m outside 0..{cfg.max_distance:g}")
+        raise InputError(f"a sphere radius {float(bad[0])!r} m outside 0..{cfg.max_distance:g}")
     palm = _vector((msg.palm.x, msg.palm.y, msg.palm.z), "palm", cfg)
     velocity = np.array((msg.velocity.x, msg.velocity.y, msg.velocity.z), dtype=float)
     if not np.all(np.isfinite(velocity)):
