@@ -75,7 +75,7 @@ class PosePlannerNode:
 
     def warn_unreachable(self) -> None:
         if self.planner.unreachable is not None:
-            self.warn(f"no target: the object is {self.planner.unreachable}")
+            self.health.warn(f"no target: the object is {self.planner.unreachable}")
 
     def publish(self, events: list[Event], target: Target | None, stamp: rospy.Time) -> None:
         for event in events:
