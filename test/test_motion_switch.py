@@ -260,3 +260,38 @@ def test_a_way_home_the_controller_refused_is_sent_again(planner):
     assert len(loop.refused) == 1 and "velocity jumps" in loop.refused[0]
     assert Event.END in loop.events, "the arm was left holding the object where it grasped"
     np.testing.assert_allclose(loop.sim.state(loop.now)[0], planner.robot.home, atol=M.home_tolerance)
+
+
+class LaggingLoop(Loop):
+    """Joint states reach the policy ``lag`` [s] after they were measured (transport, a busy
+    node), stamped with their measurement; the policy's warnings are kept."""
+
+    def __init__(self, planner, lag: float):
+        self.lag, self.pending, self.warnings = lag, [], []
+        super().__init__(planner)
+
+    def apply(self, actions) -> None:
+        self.warnings += actions.warnings
+        super().apply(actions)
+
+    def run(self, seconds: float, until: str | None = None) -> None:
+        for _ in range(round(seconds / DT)):
+            self.now += DT
+            self.pending.append((self.now, *self.sim.state(self.now)))
+            while self.pending and self.pending[0][0] <= self.now - self.lag:
+                stamp, q, v = self.pending.pop(0)
+                self.policy.on_joint_state(q, v, self.now, stamp)
+            self.apply(self.policy.on_tick(self.now))
+
+
+def test_joint_states_that_come_late_are_taken_at_their_stamps(planner):
+    """A joint state heard 0.18 s after its measurement (within the watchdog's timeout), while
+    the arm moves fast, is where the command was then: the arm is not taken for one its
+    controller stopped, and the handover goes on without a replan from the joint states (which
+    the controller would refuse). Taken at its arrival, it looks 0.15 rad behind the command."""
+    loop = LaggingLoop(planner, lag=0.18)
+    loop.run(0.2)  # the first joint states are heard
+    loop.target(A)
+    loop.run(8.0, until=Event.END)
+    assert not [w for w in loop.warnings if "off its command" in w]
+    assert Event.END in loop.events

@@ -130,12 +130,12 @@ class PandaMotionNode:
     # -- inputs ----------------------------------------------------------------------------
     def on_joint_states(self, msg: JointState) -> None:
         now = rospy.get_time()
-        validate.stamp(msg.header, now, self.cfg.inputs)
+        stamp = validate.stamp(msg.header, now, self.cfg.inputs)
         state = validate.joint_state(msg, ARM_JOINTS, self.cfg.motion.velocity_limits, self.cfg.inputs)
         if state is None:
             return  # another device's joints (e.g. the gripper alone)
         with self.lock:
-            self.policy.on_joint_state(*state, now)
+            self.policy.on_joint_state(*state, now, stamp)
             self.q = state[0]
             note = self.history.add(msg.header.stamp.to_sec() or now, state[0], now)
         if note is not None:
