@@ -115,9 +115,9 @@ class MotionPolicy:
         self._state_seq += 1
 
     def on_joint_state(self, q: np.ndarray, v: np.ndarray, now: float, stamp: float | None = None) -> None:
-        """Joint positions and velocities measured at ``stamp`` [s] (the message's), heard at
-        ``now``: the arm's state is taken at its measurement, so that a joint state that comes
-        late is not mistaken for an arm behind its command. A stamp that is missing (None or 0),
+        """Joint positions and velocities measured at ``stamp`` [s, this clock], heard at ``now``:
+        the arm's state is taken at its measurement, so that a joint state that comes late is
+        not mistaken for an arm behind its command. A stamp that is missing (None or 0),
         ahead of ``now`` or older than the joint-state timeout (a robot clock off) counts as ``now``."""
         fits = stamp is not None and 0.0 < stamp <= now and now - stamp < self.m.joint_state_timeout
         self.arm.on_joint_state(q, v, stamp if fits else now)

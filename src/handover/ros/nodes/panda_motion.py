@@ -135,7 +135,9 @@ class PandaMotionNode:
         if state is None:
             return  # another device's joints (e.g. the gripper alone)
         with self.lock:
-            self.policy.on_joint_state(*state, now, stamp)
+            # measured when, on this clock: the robot's stamp plus its clock's offset (franka_ros)
+            measured = stamp + (self.clock.offset if self.clock is not None else 0.0)
+            self.policy.on_joint_state(*state, now, measured)
             self.q = state[0]
             note = self.history.add(msg.header.stamp.to_sec() or now, state[0], now)
         if note is not None:
