@@ -81,7 +81,8 @@ def test_node_is_a_class_started_by_main(path: Path) -> None:
     classes = {n.name for n in tree.body if isinstance(n, ast.ClassDef) and n.name.endswith("Node")}
     main = next(n for n in tree.body if isinstance(n, ast.FunctionDef) and n.name == "main")
     called = {ast.unparse(n.func) for n in ast.walk(main) if isinstance(n, ast.Call)}
-    assert "rospy.init_node" in called and "rospy.spin" in called, called
+    # spin: rospy.spin with the node's start-up objects frozen out of the garbage collector
+    assert "rospy.init_node" in called and "spin" in called and "rospy.spin" not in called, called
     assert classes & called, f"main() builds none of {classes or 'no <Name>Node class'}"
 
 

@@ -119,3 +119,21 @@ def test_every_node_subscribes_times_and_publishes_through_its_guard(path):
     # a callback registered past NodeHealth would run unguarded: one exception could end a
     # timer's thread or leave a synchroniser's lock held
     assert not UNGUARDED.findall(path.read_text()), f"{path.name} registers a callback without NodeHealth"
+
+
+def test_spin_freezes_what_the_node_built_before_it(monkeypatch):
+    """A full collection then skips the models and planners a node built at start-up (a pause
+    that would hold back its messages)."""
+    import gc
+
+    import rospy
+
+    from handover.ros.entry import spin
+
+    built = [[i] for i in range(1000)]
+    monkeypatch.setattr(rospy, "spin", lambda: None)
+    try:
+        spin()
+        assert gc.get_freeze_count() >= len(built)
+    finally:
+        gc.unfreeze()

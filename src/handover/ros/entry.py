@@ -8,11 +8,17 @@ ROSInitException instead. Each is a normal way to stop, not an error: the proces
 status 130 (the shell's code for SIGINT), or 0 when rospy itself was shutting down. Every other
 exception propagates unchanged. The executables import their module inside the guard, so this
 module imports nothing heavy.
+
+:func:`spin` is every node's ``rospy.spin()``, with what the node built before it (models,
+planners, modules) frozen out of Python's garbage collector: a full collection would otherwise
+walk all of it, a pause of hundreds of milliseconds that holds back every message the node
+sends meanwhile (a command arriving after its start, joint states arriving late).
 """
 
 from __future__ import annotations
 
 import contextlib
+import gc
 import sys
 from collections.abc import Iterator
 
@@ -33,3 +39,12 @@ def quiet_interrupt() -> Iterator[None]:
         if rospy is not None and isinstance(err, rospy.ROSException) and rospy.core.is_shutdown_requested():
             raise SystemExit(0) from None
         raise
+
+
+def spin() -> None:
+    """Freeze what the node has built so far (gc.freeze), then rospy.spin()."""
+    import rospy
+
+    gc.collect()
+    gc.freeze()
+    rospy.spin()

@@ -20,6 +20,7 @@ from handover.perception import PerceptionError
 from handover.perception.box import BoxScore, object_points, oriented_box
 from handover.ros import topics, validate
 from handover.ros.convert import InputError, box_markers, matrix_to_pose
+from handover.ros.entry import spin
 from handover.ros.health import NodeHealth
 from handover.ros.params import load_config
 from handover.ros.perception_io import CameraInfoCache
@@ -80,4 +81,4 @@ class BoundingBoxComputeNode:
 def main() -> None:
     rospy.init_node(NAME)
     BoundingBoxComputeNode()
-    rospy.spin()
+    spin()

@@ -55,6 +55,7 @@ from handover.motion.gripper import SimulatedHand
 from handover.motion.robot import ARM_JOINTS, FINGER_JOINTS, PandaRobot
 from handover.ros import topics
 from handover.ros.convert import msg_to_trajectory
+from handover.ros.entry import spin
 from handover.ros.params import load_config
 
 NAME = "fake_robot_pc"
@@ -305,4 +306,4 @@ class FakeRobotPcNode:
 def main() -> None:
     rospy.init_node(NAME)
     FakeRobotPcNode()
-    rospy.spin()
+    spin()

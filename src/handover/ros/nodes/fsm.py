@@ -17,6 +17,7 @@ from std_msgs.msg import String
 
 from handover.fsm import NOTICES, Event, StateMachine, parse_event
 from handover.ros import topics
+from handover.ros.entry import spin
 from handover.ros.health import NodeHealth
 from handover.ros.params import load_config
 
@@ -82,4 +83,4 @@ class FsmNode:
 def main() -> None:
     rospy.init_node(NAME)
     FsmNode()
-    rospy.spin()
+    spin()

@@ -32,6 +32,7 @@ from handover.perception.person import PersonSensor
 from handover.perception.tracker import HandTracker
 from handover.ros import topics, validate
 from handover.ros.convert import InputError, person_to_msg
+from handover.ros.entry import spin
 from handover.ros.health import NodeHealth
 from handover.ros.params import load_config
 from handover.ros.perception_io import CameraInfoCache, EventPublisher, FrameWatch, StateListener, colour_topic
@@ -109,4 +110,4 @@ class MediaPipeNode:
 def main() -> None:
     rospy.init_node(NAME)
     MediaPipeNode()
-    rospy.spin()
+    spin()

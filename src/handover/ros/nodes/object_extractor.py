@@ -20,6 +20,7 @@ from handover.perception import PerceptionError
 from handover.perception.segment import extract, make_segmenter
 from handover.ros import topics, validate
 from handover.ros.convert import InputError, depth_to_image_like, matrix_to_pose
+from handover.ros.entry import spin
 from handover.ros.health import NodeHealth
 from handover.ros.params import load_config
 from handover.ros.perception_io import CameraInfoCache, FrameWatch, colour_topic
@@ -83,4 +84,4 @@ class ObjectExtractorNode:
 def main() -> None:
     rospy.init_node(NAME)
     ObjectExtractorNode()
-    rospy.spin()
+    spin()

@@ -34,6 +34,7 @@ from handover.ros.convert import (
     pose_array_to_points,
     rgb_to_image,
 )
+from handover.ros.entry import spin
 from handover.ros.health import NodeHealth, ThrottledLog
 from handover.ros.params import load_config
 
@@ -144,7 +145,7 @@ def main() -> None:
         return
     rospy.init_node(NAME)
     OcclusionNode()
-    rospy.spin()
+    spin()
 
 
 def bench(frames: int) -> None:

@@ -63,6 +63,7 @@ from handover.ros.convert import (
     trajectory_to_msg,
     transform_to_matrix,
 )
+from handover.ros.entry import spin
 from handover.ros.health import NodeHealth
 from handover.ros.params import load_config
 from handover.ros.robot_link import RobotLink
@@ -309,4 +310,4 @@ class PandaMotionNode:
 def main() -> None:
     rospy.init_node(NAME)
     PandaMotionNode()
-    rospy.spin()
+    spin()

@@ -24,6 +24,7 @@ from handover.msg import BoundingBox3DStamped, Keypoints2D
 from handover.perception.overlay import Perceived, draw
 from handover.ros import topics, validate
 from handover.ros.convert import rgb_to_image, transform_to_matrix
+from handover.ros.entry import spin
 from handover.ros.health import NodeHealth
 from handover.ros.params import load_config
 from handover.ros.perception_io import CameraInfoCache, colour_topic
@@ -130,4 +131,4 @@ class PerceptionOverlayNode(rospy.SubscribeListener):
 def main() -> None:
     rospy.init_node(NAME)
     PerceptionOverlayNode()
-    rospy.spin()
+    spin()

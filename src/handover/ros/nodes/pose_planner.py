@@ -21,6 +21,7 @@ from handover.msg import BoundingBox3DStamped, PoseStampedTyped
 from handover.perception.target import PosePlanner, Target
 from handover.ros import topics, validate
 from handover.ros.convert import lookup_matrix, matrix_to_pose
+from handover.ros.entry import spin
 from handover.ros.health import NodeHealth
 from handover.ros.params import load_config
 from handover.ros.perception_io import EventPublisher, StateListener
@@ -91,4 +92,4 @@ class PosePlannerNode:
 def main() -> None:
     rospy.init_node(NAME)
     PosePlannerNode()
-    rospy.spin()
+    spin()

@@ -33,6 +33,7 @@ from handover.config import CameraConfig, Config
 from handover.geometry import OPTICAL_IN_LINK
 from handover.ros import topics
 from handover.ros.convert import camera_info, depth_to_image, driver_transforms, rgb_to_image
+from handover.ros.entry import spin
 from handover.ros.params import load_config
 
 NAME = "realsense"
@@ -197,4 +198,4 @@ def main() -> None:
         rospy.logerr(f"{NAME}: {exc}; the node exits (camera:=none takes an external driver or a bag)")
         return
     RealsenseNode(source, cfg)
-    rospy.spin()
+    spin()

@@ -20,6 +20,7 @@ from handover.motion.controller import SimulatedController
 from handover.motion.robot import ARM_JOINTS, FINGER_JOINTS, PandaRobot
 from handover.ros import topics
 from handover.ros.convert import msg_to_trajectory
+from handover.ros.entry import spin
 from handover.ros.health import NodeHealth
 from handover.ros.params import load_config
 
@@ -87,4 +88,4 @@ class SimControllerNode:
 def main() -> None:
     rospy.init_node(NAME)
     SimControllerNode()
-    rospy.spin()
+    spin()

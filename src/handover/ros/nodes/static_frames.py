@@ -11,6 +11,7 @@ import rospy
 import tf2_ros
 
 from handover.ros.convert import lab_transforms
+from handover.ros.entry import spin
 from handover.ros.params import load_config
 
 NAME = "static_frames"
@@ -25,4 +26,4 @@ class StaticFramesNode:
 def main() -> None:
     rospy.init_node(NAME)
     StaticFramesNode()
-    rospy.spin()
+    spin()

@@ -16,6 +16,7 @@ from std_msgs.msg import String
 
 from handover.fsm import State, parse_event
 from handover.ros import topics
+from handover.ros.entry import spin
 from handover.ros.health import NodeHealth
 from handover.ros.params import load_config
 from handover.timer import HandoverTiming, RetreatTimer
@@ -68,4 +69,4 @@ class TimerNode:
 def main() -> None:
     rospy.init_node(NAME)
     TimerNode()
-    rospy.spin()
+    spin()

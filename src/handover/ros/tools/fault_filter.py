@@ -23,6 +23,7 @@ from tf2_msgs.msg import TFMessage
 from handover.faults import FaultInjector, Frame
 from handover.ros import topics
 from handover.ros.convert import EncodingError, depth_to_image, image_to_depth_m, image_to_rgb, rgb_to_image
+from handover.ros.entry import spin
 from handover.ros.params import load_config
 
 NAME = "fault_filter"
@@ -109,4 +110,4 @@ def main() -> None:
     ).parse_args(rospy.myargv()[1:])
     rospy.init_node(NAME)
     FaultFilterNode()
-    rospy.spin()
+    spin()
