@@ -221,6 +221,7 @@ motion:
   reactive:                   # the proposed strategy (Algorithms 3, 8, 9; motion/strategies.py)
     replan_thr: 0.03          # [m] a target this far from the one the arm took, before MOVING is back, is a new one (keep equal to perception.target.reactive_thr)
     yield_grasp: true         # [bool] until the fingers hold the object, a target this replan_thr from the one taken, in REACHING or MOVING_DOWN, gives the descent or the closing up: hand_moved, the hand opens, the arm replans from where it is
+    yield_lift: 0.06          # [m] grasp mode: a grasp given up goes to the new target through a point this far straight above where the tool was (in one trajectory), so the hand leaving from under the open fingers does not sweep them; 0 = straight to the target
   baseline:                   # the baseline strategy (Algorithms 10-13; motion/strategies.py)
     replan_thr: 0.1           # [m] Algorithm 11: target moved this far from the one being reached while MOVING -> hand_moved
 

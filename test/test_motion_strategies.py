@@ -267,6 +267,25 @@ def test_reactive_grasp_yields_to_a_hand_that_moves(planner, closing):
     assert min(away) > 0.1, "the arm went home before following the hand"
 
 
+@pytest.mark.parametrize("lift", [0.0, BASE.motion.reactive.yield_lift], ids=["straight", "lifted"])
+def test_a_grasp_given_up_lifts_the_open_fingers_off_the_palm_before_it_follows(planner, lift):
+    """The hand leaves from under the open fingers toward B: with ``yield_lift`` the tool rises
+    by it before it has moved 2 cm sideways, and still arrives at B; straight to B it does not
+    (B is 5 cm higher than A, 0.3 m away)."""
+    loop = Loop(planner, values={"motion.reactive.yield_lift": lift})
+    _, q = descend_then(loop, B, closing=True)
+    del loop.events[:]  # the target_reached at A
+    loop.run(8.0, until=Event.TARGET_REACHED)
+    track = np.array(loop.tcp_track[q:])
+    aside = np.linalg.norm(track[:, :2] - track[0, :2], axis=1)
+    rise = track[np.argmax(aside > 0.02), 2] - track[0, 2]
+    assert np.linalg.norm(track[-1] - B[:3, 3]) < BASE.motion.target_reached
+    if lift:
+        assert rise >= lift - BASE.motion.target_reached
+    else:
+        assert rise < 0.5 * BASE.motion.reactive.yield_lift
+
+
 def test_reactive_grasp_completes_for_a_hand_that_stays(planner):
     loop = Loop(planner)
     still = A.copy()

@@ -366,6 +366,7 @@ class ReactiveConfig:
 
     replan_thr: float
     yield_grasp: bool
+    yield_lift: float
 
 
 @dataclasses.dataclass(frozen=True)

@@ -338,9 +338,16 @@ class FlakyPlanner:
     def stop(self, q: np.ndarray, v: np.ndarray) -> Trajectory:
         return self.planner.stop(q, v)
 
-    def to_pose(self, q: np.ndarray, v: np.ndarray, target: np.ndarray, tool_speed: float | None = None) -> Trajectory:
+    def to_pose(
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        target: np.ndarray,
+        tool_speed: float | None = None,
+        via: np.ndarray | None = None,
+    ) -> Trajectory:
         self._maybe_fail()
-        return self.planner.to_pose(q, v, target, tool_speed)
+        return self.planner.to_pose(q, v, target, tool_speed, via)
 
     def to_joints(
         self,

@@ -123,10 +123,19 @@ class MotionPlanner:
             raise PlanningError(f"no motion within a tool speed limit of {limit} m/s (a stop, not a plan)")
         return ToolSpeed(limit, self.robot.tcp_jacobian)
 
-    def to_pose(self, q: np.ndarray, v: np.ndarray, target: np.ndarray, tool_speed: float | None = None) -> Trajectory:
+    def to_pose(
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        target: np.ndarray,
+        tool_speed: float | None = None,
+        via: np.ndarray | None = None,
+    ) -> Trajectory:
         """From (q, v) to the TCP at the 4x4 ``target`` (keep-out under it) or at its half turn
         about the approach axis, whichever joints the slowest joint reaches soonest; with
-        ``tool_speed`` [m/s] the TCP is never faster than that after the stop segment."""
+        ``tool_speed`` [m/s] the TCP is never faster than that after the stop segment. With
+        ``via`` (xyz [m]) the path first takes the TCP there, its orientation kept, without
+        stopping; a via that cannot be reached is left out."""
         stop = self.stop(q, v)
         self.robot.set_keepout(target[:3, 3])
         if not self.robot.is_valid(stop.end):
@@ -135,8 +144,21 @@ class MotionPlanner:
         goal = self.robot.ik(target, stop.end, half_turn=True, weights=1.0 / self.limits.velocity)
         if goal is None:
             raise PlanningError(f"no collision-free IK solution for the target at {np.round(target[:3, 3], 3)}")
-        path = self.paths.plan(stop.end, goal)
+        path = self._through(stop.end, via, goal) if via is not None else self.paths.plan(stop.end, goal)
         return stop.then(time_parameterize(path, self.limits, self.cfg.timing, self.tool(tool_speed)))
+
+    def _through(self, start: np.ndarray, via: np.ndarray, goal: np.ndarray) -> np.ndarray:
+        """A path from ``start`` through the TCP at ``via`` (start's orientation) to ``goal``,
+        or the direct one when no collision-free joints put the TCP there."""
+        pose = self.robot.tcp(start).copy()
+        pose[:3, 3] = via
+        q_via = self.robot.ik(pose, start)
+        if q_via is None:
+            return self.paths.plan(start, goal)
+        try:
+            return np.vstack((self.paths.plan(start, q_via), self.paths.plan(q_via, goal)[1:]))
+        except PlanningError:
+            return self.paths.plan(start, goal)
 
     def to_joints(
         self,

@@ -96,6 +96,7 @@ class MotionPolicy:
         self._cleared = False  # this hold has tried its clear view
         self._protected = False  # braked and holding for the person (protective stop)
         self._plan_speed: float | None = None  # the tool speed limit the running plan keeps [m/s]
+        self._via: np.ndarray | None = None  # xyz the plans to a target pass through (a grasp given up)
 
     @property
     def planner(self) -> MotionPlanner:
@@ -274,7 +275,8 @@ class MotionPolicy:
         limit now in force (no event: the FSM's state and the target stay)."""
         speed = self.separation.tool_speed
         if self.mode is Mode.TO_TARGET:
-            sent = self.arm.move(now, out, lambda q, v: self.planner.to_pose(q, v, self.target, speed), "retimed")
+            via = self._lift_via(now)
+            sent = self.arm.move(now, out, lambda q, v: self.planner.to_pose(q, v, self.target, speed, via), "retimed")
         else:
             home = self.robot.home
             sent = self.arm.move(now, out, lambda q, v: self.planner.to_joints(q, v, home, tool_speed=speed), "home")
@@ -345,19 +347,34 @@ class MotionPolicy:
         follows on arrival); on failure stop, log, report. True when sent."""
         return self._go(now, out, Mode.TO_HOME)
 
-    def yield_to(self, now: float, out: Actions, target: np.ndarray) -> bool:
+    def yield_to(self, now: float, out: Actions, target: np.ndarray, lift: float = 0.0) -> bool:
         """Give the descent or the closing up while the fingers do not hold the object yet:
         hand_moved (REACHING / MOVING_DOWN -> TRACKING), open the hand, plan to ``target`` from
-        the commanded state (motion_started -> MOVING). False, with nothing done, once the hand
-        has closed or without fresh joint states (a stop is all that is known then)."""
+        the commanded state (motion_started -> MOVING). With ``lift`` [m], in grasp mode, that
+        plan and every replan to a target until the tool has risen there pass the point ``lift``
+        straight above the tool: the hand leaves from under open fingers, and a path straight to
+        where it goes would sweep them through it (keep_reaching follows the hand as it is). False, with nothing done, once the hand has closed or
+        without fresh joint states (a stop is all that is known then)."""
         closing = self.mode is Mode.GRASPING and not self.grasp.closed(now)
         if not (closing or self.mode in (Mode.TO_TARGET, Mode.HELD)) or not self.joints.fresh(now):
             return False
         out.events.append(Event.HAND_MOVED)
         self.grasp.open(out)
         self.mode = Mode.NONE
+        if lift > 0.0 and not self.keep_reaching:
+            self._via = self.robot.tcp(self.arm.current(now)[0])[:3, 3] + [0.0, 0.0, lift]
         self.go_to(now, out, target)
         return True
+
+    def _lift_via(self, now: float) -> np.ndarray | None:
+        """The via point of a grasp given up, until the commanded tool has risen to it (within
+        ``target_reached``, as at a target)."""
+        if (
+            self._via is not None
+            and self.robot.tcp(self.arm.current(now)[0])[2, 3] >= self._via[2] - self.m.target_reached
+        ):
+            self._via = None
+        return self._via
 
     def awaiting_moving(self) -> bool:
         """motion_started is out but no /state has arrived since: a target now is not a change."""
@@ -386,10 +403,12 @@ class MotionPolicy:
             return self.arm.refuse(now, out, "no fresh joint states: not planning from a guess")
         speed = self.separation.tool_speed
         if target is None:
+            self._via = None
             home = self.robot.home
             sent = self.arm.move(now, out, lambda q, v: self.planner.to_joints(q, v, home, tool_speed=speed), "home")
         else:
-            sent = self.arm.move(now, out, lambda q, v: self.planner.to_pose(q, v, target, speed), "to the target")
+            via = self._lift_via(now)
+            sent = self.arm.move(now, out, lambda q, v: self.planner.to_pose(q, v, target, speed, via), "to the target")
         if not sent:
             self.mode = Mode.NONE
             return False

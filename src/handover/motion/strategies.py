@@ -57,9 +57,9 @@ class Policy(Protocol):
     def go_home(self, now: float, out: Actions) -> bool:
         """Plan home and send (Mode.TO_HOME; :meth:`Strategy.on_home` on arrival); False when not sent."""
 
-    def yield_to(self, now: float, out: Actions, target: np.ndarray) -> bool:
-        """Until the fingers hold the object: hand_moved, open the hand, go to ``target``; False
-        (nothing done) once they hold it."""
+    def yield_to(self, now: float, out: Actions, target: np.ndarray, lift: float = 0.0) -> bool:
+        """Until the fingers hold the object: hand_moved, open the hand, go to ``target`` through
+        the point ``lift`` [m] above the tool; False (nothing done) once they hold it."""
 
 
 class Strategy:
@@ -136,7 +136,7 @@ class ReactiveStrategy(Strategy):
         hand had left."""
         if policy.state in (State.REACHING, State.MOVING_DOWN):
             if self.cfg.yield_grasp and _apart(target, policy.target) > self.cfg.replan_thr:
-                policy.yield_to(now, out, target)
+                policy.yield_to(now, out, target, self.cfg.yield_lift)
             return
         if policy.state is not State.TRACKING:
             return
