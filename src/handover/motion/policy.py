@@ -353,8 +353,9 @@ class MotionPolicy:
         the commanded state (motion_started -> MOVING). With ``lift`` [m], in grasp mode, that
         plan and every replan to a target until the tool has risen there pass the point ``lift``
         straight above the tool: the hand leaves from under open fingers, and a path straight to
-        where it goes would sweep them through it (keep_reaching follows the hand as it is). False, with nothing done, once the hand has closed or
-        without fresh joint states (a stop is all that is known then)."""
+        where it goes would sweep them through it (keep_reaching follows the hand as it is).
+        False, with nothing done, once the hand has closed or without fresh joint states (a stop
+        is all that is known then)."""
         closing = self.mode is Mode.GRASPING and not self.grasp.closed(now)
         if not (closing or self.mode in (Mode.TO_TARGET, Mode.HELD)) or not self.joints.fresh(now):
             return False
