@@ -129,13 +129,18 @@ def probe(hosts: Hosts, ns: str, out: Path, *args: str) -> subprocess.Popen:
 
 
 def wait_file(proc: subprocess.Popen, path: Path, timeout: float) -> dict:
+    """The probe's record once it has ended (by itself within ``timeout``, else on SIGINT; a
+    loaded machine may take a while to shut rospy down), or {} when it wrote none."""
     try:
         proc.wait(timeout)
     except subprocess.TimeoutExpired:
         os.killpg(proc.pid, signal.SIGINT)
-        proc.wait(10)
-    assert path.exists(), f"the probe wrote nothing ({path.stem}.log)"
-    return json.loads(path.read_text())
+        try:
+            proc.wait(30)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    return json.loads(path.read_text()) if path.exists() else {}
 
 
 def figures(values: list[float]) -> str:
@@ -182,6 +187,7 @@ def test_two_hosts_handover_link_cut_and_failures(hosts, bag):
     motion = hosts.start(hosts.handover, "panda_motion_alone", "rosrun", "handover", "panda_motion")
     seen = wait_file(offset, out, 30)
     hosts.stop(motion)
+    assert seen, f"the offset probe wrote nothing ({out.stem}.log)"
     names = [e for _, e in seen["events"]]
     log = (logs / "panda_motion_alone.log").read_text()
     assert "robot_unavailable" in names, f"no robot_unavailable; events {names}; log:\n{log[-2000:]}"
@@ -203,7 +209,8 @@ def test_two_hosts_handover_link_cut_and_failures(hosts, bag):
     )
     seen = wait_file(robot, out, 90)
     hosts.stop(launch)
-    other = wait_file(here, here_out, 10)
+    assert seen, f"the robot PC's probe wrote nothing ({out.stem}.log)"
+    other = wait_file(here, here_out, 10)  # its rates are figures only
     events = seen["events"]
     names = [e for _, e in events]
     cut, restored = seen["cut"], seen["restored"]
@@ -240,7 +247,8 @@ def test_two_hosts_handover_link_cut_and_failures(hosts, bag):
         f"\n  controller goal stamp -> arrival at the fake controller: {figures(goals)}"
         f"\n  command start - arrival (lead left): {figures(lead)}"
         f"\n  rates: arm joint states {rate(seen['arm']):.1f} Hz at the robot PC, /joint_states "
-        f"{rate(other['joint_states']):.1f} Hz and camera {rate(other['camera']):.1f} Hz at the handover machine, "
+        f"{rate(other.get('joint_states', [])):.1f} Hz and camera {rate(other.get('camera', [])):.1f} Hz "
+        "at the handover machine, "
         f"heartbeat {rate([b for b in seen['beats'] if b[0] < cut]):.1f} Hz"
         f"\n  link cut: arm still {stand[0, 0] - cut:.3f} s after the cut; target_reached "
         f"{reached - restored:.2f} s and end {end - restored:.2f} s after the link came back "
