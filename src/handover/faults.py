@@ -24,7 +24,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from collections.abc import Callable, Sequence
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import cv2
 import numpy as np
@@ -338,27 +338,15 @@ class FlakyPlanner:
     def stop(self, q: np.ndarray, v: np.ndarray) -> Trajectory:
         return self.planner.stop(q, v)
 
-    def to_pose(
-        self,
-        q: np.ndarray,
-        v: np.ndarray,
-        target: np.ndarray,
-        tool_speed: float | None = None,
-        via: np.ndarray | None = None,
-    ) -> Trajectory:
+    def to_pose(self, *args: Any, **kwargs: Any) -> Trajectory:
+        """MotionPlanner.to_pose, after the injected delay, or the injected failure."""
         self._maybe_fail()
-        return self.planner.to_pose(q, v, target, tool_speed, via)
+        return self.planner.to_pose(*args, **kwargs)
 
-    def to_joints(
-        self,
-        q: np.ndarray,
-        v: np.ndarray,
-        goal: np.ndarray,
-        keepout: np.ndarray | None = None,
-        tool_speed: float | None = None,
-    ) -> Trajectory:
+    def to_joints(self, *args: Any, **kwargs: Any) -> Trajectory:
+        """MotionPlanner.to_joints, after the injected delay, or the injected failure."""
         self._maybe_fail()
-        return self.planner.to_joints(q, v, goal, keepout, tool_speed)
+        return self.planner.to_joints(*args, **kwargs)
 
     def _maybe_fail(self) -> None:
         if self.cfg.planner_delay > 0:

@@ -228,6 +228,8 @@ class Cell:
         """The cell of ``(bag, metrics)`` runs; ``grasp``: count visits observed, not reached."""
         per_run = [BagResult.of(bag, m, grasp) for bag, m in runs]
         metrics = [m for _, m in runs]
+        reactions = [x for m in metrics for x in m.reactions]
+        handovers = [x for m in metrics for x in m.handover]
         return cls(
             exp=exp,
             variant=variant,
@@ -238,12 +240,12 @@ class Cell:
             pose_computation=mean([x for m in metrics for x in m.pose_computation]),
             planning=mean([x for m in metrics for x in m.planning]),
             total_time=mean([x for m in metrics for x in m.total]),
-            reaction=mean([x for m in metrics for x in m.reactions]),
+            reaction=mean(reactions),
             per_run=per_run,
-            handover_time=mean([x for m in metrics for x in m.handover]),
-            reaction_median=median(reactions := [x for m in metrics for x in m.reactions]),
+            handover_time=mean(handovers),
+            reaction_median=median(reactions),
             reaction_p95=p95(reactions),
-            handover_median=median([x for m in metrics for x in m.handover]),
+            handover_median=median(handovers),
             min_separation=_extreme([r.min_separation for r in per_run], min),
             peak_tool_speed=_extreme([r.peak_tool_speed for r in per_run], max),
             **{k: _total([getattr(r, k) for r in per_run]) for k in ("protective_stop", "contacts", *Outcome)},

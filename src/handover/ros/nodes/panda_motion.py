@@ -140,11 +140,11 @@ class PandaMotionNode:
             measured = stamp + (self.clock.offset if self.clock is not None else 0.0)
             self.policy.on_joint_state(*state, now, measured)
             self.q = state[0]
-            note = self.history.add(msg.header.stamp.to_sec() or now, state[0], now)
+            note = self.history.add(stamp or now, state[0], now)
         if note is not None:
             self.health.warn(note)
-        if self.clock is not None and not msg.header.stamp.is_zero():
-            self.check_clock(msg.header.stamp.to_sec(), now)
+        if self.clock is not None and stamp:
+            self.check_clock(stamp, now)
 
     def check_clock(self, stamp: float, now: float) -> None:
         change = self.clock.add(stamp, now)
