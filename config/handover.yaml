@@ -149,6 +149,7 @@ motion:
   tcp_frame: panda_hand_tcp   # [frame] the point that must reach the target (0.1034 m beyond the flange)
   near_target: 0.07           # [m] TCP-target distance below which near_target is sent (-> REACHING)
   target_reached: 0.01        # [m] TCP-target Euclidean distance below which target_reached is sent
+  hover: 0.04                 # [m] keep_reaching: the arm waits this far straight above each target (no grasp follows: the open fingers stay clear of the palm, and of a hand moving on into them); grasp mode ignores it
   home_tolerance: 0.01        # [rad] every joint this close to home (and the trajectory over) counts as home
   follow_tolerance: 0.15      # [rad] a joint this far from the commanded state: the controller is not playing the command (refused it, stopped), so the motion is planned again from the joint states
   joint_state_timeout: 0.2    # [s] joint states older than this stop the arm and block planning (watchdog)
@@ -304,7 +305,7 @@ evaluation:
   shutdown_timeout: 20.0            # [s wall] wait for roslaunch to exit after SIGINT before it is killed
   tcp_period: 0.04                  # [s sim] gripper TCP recorded at most this often
   reach_xy: 0.02                    # [m] horizontal TCP-object distance under which the hand's pose counts as reached
-  reach_z_max: 0.12                 # [m] ... with the TCP at most this far above the object centre (target lift 0.06)
+  reach_z_max: 0.12                 # [m] ... with the TCP at most this far above the object centre (target lift 0.06, plus motion.hover 0.04 in keep_reaching)
   observe_xy: 0.05                  # [m] a trajectory whose last TCP lies this close (horizontally) to the object heads toward it
   planning_window: 1.0              # [s wall] a trajectory sent this soon after a target counts as planned for that target
   handover_timeout: 30.0            # [s sim] a handover not ended this long after its hand_seen is a timeout (HandoverSim's outcomes; the thesis profile's total is ~15 s)

@@ -167,6 +167,17 @@ def test_keep_reaching_does_not_grasp(planner):
     assert loop.events.count(Event.MOTION_STARTED) == 2
 
 
+def test_keep_reaching_waits_above_the_target_and_grasp_mode_at_it(planner):
+    hover = BASE.motion.hover
+    assert hover > BASE.motion.target_reached
+    for keep_reaching, above in ((True, hover), (False, 0.0)):
+        loop = Loop(planner, keep_reaching=keep_reaching)
+        loop.target(A)
+        loop.run(8.0, until=Event.TARGET_REACHED)
+        assert Event.TARGET_REACHED in loop.events
+        np.testing.assert_allclose(loop.tcp_track[-1], A[:3, 3] + [0.0, 0.0, above], atol=BASE.motion.target_reached)
+
+
 def test_moving_away_heads_home_and_a_target_redirects_it(planner):
     loop = Loop(planner)
     loop.target(A)

@@ -404,6 +404,7 @@ class MotionConfig:
     tcp_frame: str
     near_target: float
     target_reached: float
+    hover: float
     home_tolerance: float
     follow_tolerance: float
     joint_state_timeout: float

@@ -20,8 +20,9 @@ so that a test can play a whole handover without ROS. Every call returns
   ``close_time``, ``grasped``, go home, ``end`` (a grasp the gripper reports empty:
   ``grasp_failed``, home, no ``grasped``, no ``end``); until ``grasped`` the reactive strategy
   may give it up (:meth:`MotionPolicy.yield_to`), and a TRACKING heard while closing opens the
-  hand (the next target replans). In keep_reaching target_reached does not grasp: the arm stays
-  and the next target (TRACKING again) moves it on;
+  hand (the next target replans). In keep_reaching target_reached does not grasp: the arm waits
+  ``hover`` above each target, open fingers clear of the palm, and the next target (TRACKING
+  again) moves it on;
 - the clear view (:mod:`handover.motion.clear_view`): where a waiting arm stands so the camera
   sees the hand;
 - the separation guard (:mod:`handover.motion.separation`): every tick the separation monitor
@@ -69,7 +70,8 @@ class MotionPolicy:
     """Targets, events, joint states and ticks in, :class:`Actions` out.
 
     ``motion`` gives the distances of Algorithms 4 and 12 (``near_target``, ``target_reached``)
-    and ``home_tolerance``; with ``keep_reaching`` target_reached does not grasp."""
+    and ``home_tolerance``; with ``keep_reaching`` target_reached does not grasp and every
+    target is taken ``hover`` higher."""
 
     def __init__(
         self,
@@ -162,8 +164,18 @@ class MotionPolicy:
 
     def on_target(self, target: np.ndarray, now: float) -> Actions:
         out = Actions()
-        self.strategy.on_target(self, target, now, out)
+        self.strategy.on_target(self, self._hovered(target), now, out)
         return out
+
+    def _hovered(self, target: np.ndarray) -> np.ndarray:
+        """keep_reaching: ``target`` raised ``hover`` along panda_link0 z (where the arm waits:
+        no grasp follows, and fingers open around the object would be in the way of a hand
+        moving on); grasp mode: ``target`` itself."""
+        if not self.keep_reaching or self.m.hover == 0.0:
+            return target
+        raised = target.copy()
+        raised[2, 3] += self.m.hover
+        return raised
 
     # -- the periodic check (Algorithms 4 and 12, the watchdogs, the grasp sequence) -------
     def on_tick(self, now: float) -> Actions:
