@@ -72,12 +72,12 @@ install(CODE "file(REMOVE \"\$ENV{DESTDIR}\${CMAKE_INSTALL_PREFIX}/${CATKIN_PACK
 install(FILES ${real} DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 # Run-time files that scripts/setup.sh makes outside the source tree and passes in: the MediaPipe
-# hand bundle (found under the package's models/), and the name shim that gives the Panda meshes
+# hand bundles (found under the package's models/), and the name shim that gives the Panda meshes
 # the package name their URDF uses (example-robot-data, installed beside this package).
-set(${PROJECT_NAME}_HAND_BUNDLE "" CACHE FILEPATH "the MediaPipe hand bundle to install")
+set(${PROJECT_NAME}_HAND_BUNDLES "" CACHE STRING "the MediaPipe hand bundles to install (a list)")
 set(${PROJECT_NAME}_PANDA_SHIM "" CACHE PATH "the example-robot-data name shim to install")
-if(${PROJECT_NAME}_HAND_BUNDLE)
-  install(FILES ${${PROJECT_NAME}_HAND_BUNDLE} DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/models)
+if(${PROJECT_NAME}_HAND_BUNDLES)
+  install(FILES ${${PROJECT_NAME}_HAND_BUNDLES} DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/models)
 endif()
 if(${PROJECT_NAME}_PANDA_SHIM)
   install(DIRECTORY ${${PROJECT_NAME}_PANDA_SHIM} DESTINATION ${CATKIN_GLOBAL_SHARE_DESTINATION} USE_SOURCE_PERMISSIONS)

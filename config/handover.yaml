@@ -41,7 +41,8 @@ camera:                     # the realsense node (camera:=realsense): a RealSens
 
 perception:
   hands:
-    model_path: ""                    # [path] HandLandmarker .task bundle; empty = models/ (install space) or build/models/ (source tree) under the package folder
+    model_path: ""                    # [path] HandLandmarker .task bundle; empty = set-up's bundle for `landmarks` under the package folder's models/ (install space) or build/models/ (source tree)
+    landmarks: full                   # [full|lite] MediaPipe's hand landmark model in set-up's bundle: lite takes about half full's CPU a frame, but tells the back of a hand from a palm less often (results/README.md "CPU of the graph")
     num_hands: 1                      # [count] hands MediaPipe looks for (SPEC 4: one)
     min_detection_confidence: 0.5     # [0..1] palm detector confidence
     min_presence_confidence: 0.5      # [0..1] hand presence confidence in tracking

@@ -2,7 +2,7 @@
 # One set-up path for the README, the tests and CI. Idempotent: each step checks a stamp and
 # does nothing (and prints nothing) when its inputs have not changed.
 #   build/venv         Python venv over Debian's ROS (pinned: requirements.txt)
-#   build/models       the MediaPipe HandLandmarker bundle, built from the mediapipe 0.10.21 wheel
+#   build/models       the MediaPipe HandLandmarker bundles (full and lite landmarks), built from the mediapipe 0.10.21 wheel
 #   build/share        a package.xml shim so rviz finds the Panda meshes (PLATFORM.md)
 #   build/rosdep       the rosdep database catkin_lint checks package.xml against (offline)
 #   build/src,devel    the catkin workspace holding this repository (and vendor/ where needed)
@@ -42,13 +42,13 @@ if [ ! -x "$VENV/bin/python3" ] || ! stamp_ok venv "$req"; then
   echo "$req" > "$STAMPS/venv"
 fi
 
-# 3. The MediaPipe hand bundle (the current mediapipe wheel ships no models)
-bundle="$WS/models/hand_landmarker.task"
-if [ ! -f "$bundle" ]; then
-  say "building the MediaPipe hand bundle from the mediapipe 0.10.21 wheel"
+# 3. The MediaPipe hand bundles (the current mediapipe wheel ships no models)
+bundles="$WS/models/hand_landmarker.task;$WS/models/hand_landmarker_lite.task"
+if [ ! -f "${bundles%;*}" ] || [ ! -f "${bundles#*;}" ]; then
+  say "building the MediaPipe hand bundles from the mediapipe 0.10.21 wheel"
   mkdir -p "$WS/cache" "$WS/models"
   quiet "$VENV/bin/pip" download -q --disable-pip-version-check --no-deps -d "$WS/cache" mediapipe==0.10.21
-  "$VENV/bin/python3" "$ROOT/scripts/make_hand_bundle.py" "$WS"/cache/mediapipe-0.10.21-*.whl "$bundle"
+  "$VENV/bin/python3" "$ROOT/scripts/make_hand_bundle.py" "$WS"/cache/mediapipe-0.10.21-*.whl "$WS/models"
 fi
 
 # 4. The Panda meshes under the package name the URDF uses (package://example-robot-data/...)
@@ -89,7 +89,7 @@ build=$(cd "$ROOT" && { echo "$vendored"; ls nodes test/graph 2>/dev/null; cat s
 if [ ! -f "$WS/devel/setup.bash" ] || ! stamp_ok catkin "$build"; then
   say "building the catkin workspace"
   quiet catkin_make -C "$WS" -DPYTHON_EXECUTABLE="$VENV/bin/python3" -DCATKIN_ENABLE_TESTING=ON \
-    -Dhandover_HAND_BUNDLE="$bundle" -Dhandover_PANDA_SHIM="$erd"
+    -Dhandover_HAND_BUNDLES="$bundles" -Dhandover_PANDA_SHIM="$erd"
   echo "$build" > "$STAMPS/catkin"
 fi
 

@@ -31,7 +31,7 @@ from handover.ros.tools import check_inputs
 
 ROOT = Path(__file__).resolve().parents[1]
 CFG = config_mod.load()
-HAVE_BUNDLE = model_path(CFG.perception.hands.model_path).is_file()
+HAVE_BUNDLE = model_path(CFG.perception.hands).is_file()
 # Every rosrun tool and the module it runs (run is started as python -m): the tools' room, and experiments.
 TOOLS = {p.stem: f"handover.ros.tools.{p.stem}" for p in (ROOT / "src" / "handover" / "ros" / "tools").glob("[!_]*.py")}
 TOOLS["experiments"] = "handover.evaluation.experiments"

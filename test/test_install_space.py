@@ -21,6 +21,8 @@ from pathlib import Path
 
 import pytest
 
+from handover.perception.hands import BUNDLES
+
 ROOT = Path(__file__).resolve().parents[1]
 BUILD = ROOT / "build"
 # Enough scene for the first reach: rest15 holds the hand at its first mark for the first 15 s.
@@ -61,7 +63,7 @@ def install_space(tmp_path_factory) -> Path:
         f"-DCMAKE_INSTALL_PREFIX={ws / 'install'}",
         f"-DPYTHON_EXECUTABLE={sys.executable}",
         "-DCATKIN_ENABLE_TESTING=OFF",
-        f"-Dhandover_HAND_BUNDLE={BUILD / 'models' / 'hand_landmarker.task'}",
+        f"-Dhandover_HAND_BUNDLES={';'.join(str(BUILD / 'models' / name) for name in BUNDLES.values())}",
         f"-Dhandover_PANDA_SHIM={BUILD / 'share' / 'example-robot-data'}",
     ]
     done = subprocess.run(make, env=env, capture_output=True, text=True, timeout=900)
@@ -73,7 +75,8 @@ def test_the_install_space_holds_its_files(install_space):
     share = install_space / "share" / "handover"
     for name in ("config/handover.yaml", "launch/reactive.launch", "rviz/handover.rviz", "data/hands/hand0.jpg"):
         assert (share / name).is_file() and not (share / name).is_symlink(), name
-    assert (share / "models" / "hand_landmarker.task").is_file()
+    for name in BUNDLES.values():
+        assert (share / "models" / name).is_file(), name
     assert (install_space / "share" / "example-robot-data" / "robots" / "panda_description").is_dir()
     for vendored in ("control_msgs", "franka_gripper"):
         if (BUILD / "src" / vendored).exists():  # set-up built it: the real one is not installed

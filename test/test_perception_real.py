@@ -4,11 +4,13 @@ The photos show open palms (hand0, the two hands of google_sample_woman_hands, w
 single-hand detector may take either of) and gestures that offer nothing (pointing, thumbs up
 and down, victory); the two real RGB-D clips a person grasping a toy from above, the back of
 the hand to the camera. Only the open palms are offered; the clips never give a target, held
-still or not. The clips' figures are printed (``pytest -s``, and ``make test`` prints them
-through ``rosrun handover perceive_frames``)."""
+still or not, with either hand landmark model (``perception.hands.landmarks``). The clips'
+figures are printed (``pytest -s``, and ``make test`` prints them through ``rosrun handover
+perceive_frames``)."""
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import cv2
@@ -17,7 +19,7 @@ import pytest
 from perception_synth import INTR, palm_pose, render
 
 from handover.camera import Intrinsics
-from handover.config import load
+from handover.config import load, with_values
 from handover.perception import PerceptionError
 from handover.perception.hands import MediaPipeHandDetector, hand_position, judge_offer, palm_plane_from_depth
 from handover.perception.person import forearm_direction, lift_keypoints
@@ -49,11 +51,12 @@ def test_the_detector_finds_every_hand(image):
     assert np.all((hand.keypoints >= -0.05 * w) & (hand.keypoints <= 1.05 * np.array([w, h])))
 
 
+@pytest.mark.parametrize("landmarks", ["full", "lite"])
 @pytest.mark.parametrize("image", sorted((DATA / "hands").glob("*.jpg")), ids=lambda p: p.stem.split("__")[-1])
-def test_only_the_open_palms_are_offered(image):
+def test_only_the_open_palms_are_offered(image, landmarks):
     name = image.stem.split("__")[-1]
     rgb = np.ascontiguousarray(cv2.imread(str(image))[..., ::-1])
-    detector = MediaPipeHandDetector(CFG.hands)
+    detector = MediaPipeHandDetector(dataclasses.replace(CFG.hands, landmarks=landmarks))
     try:
         hand = detector.detect(rgb, 0.0)
     finally:
@@ -82,15 +85,19 @@ def test_a_mirrored_palm_is_still_a_palm(image):
     assert hand.handedness == "Left" and offer.palm_side and offer.offered, offer.refusal
 
 
+@pytest.mark.parametrize("landmarks", ["full", "lite"])
 @pytest.mark.parametrize("clip", CLIPS, ids=lambda p: p.name.split("__")[-1])
-def test_a_real_clip_of_a_hand_grasping_from_above_is_never_an_offer(clip):
-    cfg = load()
+def test_a_real_clip_of_a_hand_grasping_from_above_is_never_an_offer(clip, landmarks):
+    """Both models find the hand and never offer it; full also sees its back (lite takes it for
+    a palm in about half the frames of one clip, and refuses it for its fingers)."""
+    cfg = with_values(load(), {"perception.hands.landmarks": landmarks})
     frames = read_folder(clip)
     for name, seq in ((clip.name, frames), (f"{clip.name} held 5 s", held(frames, 10, 5.0, CLIP_RATE))):
         figures = run_chain(seq, CLIP_INTR, cfg, CLIP_RATE, camera_in_base(cfg))
-        print(figures.line(name))
+        print(landmarks, figures.line(name))
         assert figures.detections >= 0.9 * len(frames)  # MediaPipe finds the hand ...
-        assert figures.back_side >= 0.9 * figures.detections  # ... and sees its back
+        if landmarks == "full":
+            assert figures.back_side >= 0.9 * figures.detections  # ... and sees its back
         assert figures.offered == 0 and figures.published == 0 and figures.targets == 0
         assert set(figures.events) == {"start"}  # no hand_seen, object_seen, target_unreachable
 

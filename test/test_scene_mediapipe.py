@@ -12,7 +12,7 @@ from handover.ros.tools import make_scene_bag as msb
 
 CFG = config.load()
 pytestmark = pytest.mark.skipif(
-    not model_path(CFG.perception.hands.model_path).is_file(), reason="HandLandmarker bundle missing (scripts/setup.sh)"
+    not model_path(CFG.perception.hands).is_file(), reason="HandLandmarker bundle missing (scripts/setup.sh)"
 )
 
 

@@ -109,6 +109,7 @@ class HandsConfig:
     """MediaPipe HandLandmarker and the palm plane (SPEC 4)."""
 
     model_path: str
+    landmarks: str
     num_hands: int
     min_detection_confidence: float
     min_presence_confidence: float

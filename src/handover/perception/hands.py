@@ -32,9 +32,9 @@ from handover.config import ExtractorConfig, HandsConfig, package_dir
 from handover.fsm import Event, State
 from handover.perception import EventOnce, PerceptionError
 
-BUNDLE = "hand_landmarker.task"
-# Where the bundle is looked for under the package folder: an install space's models/
-# (CMakeLists.txt installs it there), then the source tree's build/models/ (set-up builds it there).
+BUNDLES = {"full": "hand_landmarker.task", "lite": "hand_landmarker_lite.task"}  # set-up's, by landmark model
+# Where a bundle is looked for under the package folder: an install space's models/
+# (CMakeLists.txt installs them there), then the source tree's build/models/ (set-up builds them there).
 BUNDLE_DIRS = ("models", "build/models")
 WARM_UP_SIDE = 192  # [px] the blank warm-up frame: the palm detector's input size (any size would do)
 WRIST, INDEX_KNUCKLE, PINKY_KNUCKLE = 0, 5, 17
@@ -334,12 +334,15 @@ class HandPresence:
         self.once.state_changed()
 
 
-def model_path(configured: str) -> Path:
-    """The HandLandmarker bundle: the configured path, else the first of BUNDLE_DIRS holding one
-    (the last when none does: the error then names where set-up puts it)."""
-    if configured:
-        return Path(configured)
-    places = [package_dir() / d / BUNDLE for d in BUNDLE_DIRS]
+def model_path(cfg: HandsConfig) -> Path:
+    """The HandLandmarker bundle: ``model_path`` if set, else set-up's bundle for ``landmarks``
+    in the first of BUNDLE_DIRS holding it (the last when none does: the error then names
+    where set-up puts it)."""
+    if cfg.model_path:
+        return Path(cfg.model_path)
+    if cfg.landmarks not in BUNDLES:
+        raise ValueError(f"perception.hands.landmarks {cfg.landmarks!r} is not one of {sorted(BUNDLES)}")
+    places = [package_dir() / d / BUNDLES[cfg.landmarks] for d in BUNDLE_DIRS]
     return next((p for p in places if p.is_file()), places[-1])
 
 
@@ -353,7 +356,7 @@ class MediaPipeHandDetector:
     """
 
     def __init__(self, cfg: HandsConfig) -> None:
-        path = model_path(cfg.model_path)
+        path = model_path(cfg)
         if not path.is_file():
             raise FileNotFoundError(
                 f"HandLandmarker bundle {path} missing: run scripts/setup.sh, or set perception.hands.model_path"

@@ -50,11 +50,11 @@ def bag_problem(bag: Path, topics: list[str], hint: str = CAMERA_HINT) -> str | 
     return None
 
 
-def bundle_problem(model_path: str) -> str | None:
+def bundle_problem(hands: config_mod.HandsConfig) -> str | None:
     """Why the HandLandmarker bundle cannot be loaded (None if it can)."""
-    from handover.perception.hands import model_path as resolve
+    from handover.perception.hands import model_path
 
-    path = resolve(model_path)
+    path = model_path(hands)
     if path.is_file():
         return None
     return (
@@ -84,7 +84,7 @@ def panda_problem() -> str | None:
 def problems(bag: Path | None, topics: list[str], config: config_mod.Config) -> list[str]:
     """Every input problem of a run on ``bag`` (None: the live camera), one sentence each."""
     found = [bag_problem(bag, topics)] if bag is not None else []
-    found += [bundle_problem(config.perception.hands.model_path), panda_problem()]
+    found += [bundle_problem(config.perception.hands), panda_problem()]
     return [p for p in found if p is not None]
 
 
