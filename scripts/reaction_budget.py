@@ -10,7 +10,7 @@ record:
   before the move (perception: frames, the image nodes, pose_planner, two hops);
 - command: the reaction's command (motion: planning, the command lead, one hop). A command that
   comes before that target answers an earlier one (a target still within the threshold).
-Visits without a reaction (none sent before the visit ended) are left out, as in the report.
+Visits without a reaction (by the report's definition) are left out.
 Prints one row per visit, then median and p95 of each share; the last line is JSON.
 Run: python3 scripts/reaction_budget.py RUN_RECORD.json [...]
 """
@@ -22,7 +22,8 @@ import json
 import math
 
 from handover import config
-from handover.evaluation.metrics import median, p95, visits
+from handover.config import Config
+from handover.evaluation.metrics import evaluate, median, p95
 from handover.evaluation.record import RunRecord
 
 SHARES = ("threshold", "perception", "motion", "reaction")
@@ -32,15 +33,16 @@ def _apart(frame, rest) -> float:
     return math.dist((frame.ox, frame.oy, frame.oz), (rest.ox, rest.oy, rest.oz))
 
 
-def budget(record: RunRecord, thr: float) -> list[dict[str, float]]:
+def budget(record: RunRecord, cfg: Config) -> list[dict[str, float]]:
     """One row per visit 2..n that has a reaction: its shares [s]."""
+    thr = cfg.perception.target.reactive_thr
     rows = []
-    marks = visits(record)
-    for before, visit in zip(marks, marks[1:], strict=False):
-        moved = before.end
-        command = next((c for c in record.commands if c.t > moved and not c.is_stop), None)
-        if command is None or command.t > visit.end:
+    results = evaluate(record, cfg.evaluation).visits
+    for before, result in zip(results, results[1:], strict=False):
+        if result.reaction is None:
             continue
+        moved = before.visit.end
+        answered = moved + result.reaction
         rest = next(f for f in reversed(record.truth) if f.t <= moved)
         crossed = next((f.t for f in record.truth if f.t > moved and _apart(f, rest) > thr), math.nan)
         last = next((t for t in reversed(record.targets) if t.t <= moved), None)
@@ -56,8 +58,8 @@ def budget(record: RunRecord, thr: float) -> list[dict[str, float]]:
             {
                 "threshold": crossed - moved,
                 "perception": target - crossed,
-                "motion": command.t - target,
-                "reaction": command.t - moved,
+                "motion": answered - target,
+                "reaction": result.reaction,
             }
         )
     return rows
@@ -67,10 +69,10 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("records", nargs="+", help="run record JSON files (experiments --runs)")
     args = parser.parse_args()
-    thr = config.load().perception.target.reactive_thr
+    cfg = config.load()
     rows = []
     for path in args.records:
-        for row in budget(RunRecord.load(path), thr):
+        for row in budget(RunRecord.load(path), cfg):
             rows.append(row)
             print(path.rsplit("/", 1)[-1], " ".join(f"{k} {row[k]:.3f}" for k in SHARES))
     summary = {}
@@ -79,7 +81,7 @@ def main() -> None:
         summary[k] = {"median": median(values), "p95": p95(values), "n": len(values)}
         if values:
             print(f"{k}: median {summary[k]['median']:.3f} s, p95 {summary[k]['p95']:.3f} s (n={len(values)})")
-    print(json.dumps({"reactive_thr": thr, **summary}))
+    print(json.dumps({"reactive_thr": cfg.perception.target.reactive_thr, **summary}))
 
 
 if __name__ == "__main__":

@@ -82,6 +82,21 @@ def test_reaction_latency_from_the_hand_leaving_to_the_first_trajectory():
     assert late.reactions == []
 
 
+def test_no_reaction_once_the_fingers_hold_the_object():
+    """Grasped before the arm answered the move: the arm takes the object home, and its next
+    trajectory starts a new handover; a grasp of an earlier handover does not count."""
+    commands = [command(1.0, A), command(9.0), command(11.2, D)]
+    cases = {
+        "grasped at the mark": ([[0.5, "hand_seen"], [9.0, "grasped"]], None),
+        "grasped as the hand left": ([[0.5, "hand_seen"], [10.5, "grasped"]], None),
+        "grasped after the answer": ([[0.5, "hand_seen"], [11.5, "grasped"]], 11.2 - 9.9),
+        "an earlier handover's": ([[0.5, "hand_seen"], [0.8, "grasped"], [0.9, "hand_seen"]], 11.2 - 9.9),
+    }
+    for name, (events, reaction) in cases.items():
+        m = evaluate(record(commands=commands, events=events, meta={"mode": "grasp"}), EV)
+        assert m.visits[1].reaction == (None if reaction is None else pytest.approx(reaction)), name
+
+
 def test_pose_computation_handover_and_total_times_come_from_the_events():
     events = [
         [0.5, "start"],

@@ -32,7 +32,10 @@ Where the thesis is vague, the choice made here is marked CHOSEN; the report rep
   without the way home. Only in grasp mode; runs recorded before ``grasped`` existed have none.
 - **Reaction latency**: CHOSEN: for visits 2-4, from the instant the hand starts to move away
   from the previous mark (the end of the previous visit, ground truth) to the first trajectory
-  command after it; none when no trajectory is sent before the end of the visit.
+  command after it; none when no trajectory is sent before the end of the visit, and none when
+  the fingers closed on the object (``grasped``) after the handover under way began
+  (``hand_seen``) and before that command: the handover was made, the arm takes the object
+  home, and its next trajectory toward the hand starts the next handover, not a reaction.
 - **Safety figures and handover outcomes**: per run and per visit, :mod:`handover.evaluation.safety`
   (minimum separation, peak tool speed in the zone, time in protective stop, hand contacts;
   outcomes in HandoverSim's categories); only for runs recorded with the joints on bags whose
@@ -313,10 +316,15 @@ def _reached(record: RunRecord, visit: Visit, truth: _Truth, cfg: EvaluationConf
 
 
 def _reaction(record: RunRecord, visit: Visit, moved: float) -> float | None:
-    for command in record.commands:
-        if command.t > moved and not command.is_stop:
-            return command.t - moved if command.t <= visit.end else None
-    return None
+    command = next((c for c in record.commands if c.t > moved and not c.is_stop), None)
+    if command is None or command.t > visit.end:
+        return None
+    began = max(
+        (e.t for e in record.events if e.t <= moved and parse_event(e.name) is Event.HAND_SEEN), default=-math.inf
+    )
+    if any(began <= e.t <= command.t and parse_event(e.name) is Event.GRASPED for e in record.events):
+        return None
+    return command.t - moved
 
 
 def planning_times(record: RunRecord, window: float) -> list[float]:
