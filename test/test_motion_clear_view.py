@@ -7,6 +7,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from evaluation_records import small_hand
 from test_motion_strategies import BASE, DT, Loop
 from test_motion_waiting import ARM, CAMERA, LAB_CAMERA, _hand_at
 
@@ -15,6 +16,8 @@ from handover.fsm import Event, State
 from handover.motion.planner import MotionPlanner
 from handover.motion.policy import make_policy
 from handover.motion.waiting import HandView, least_occluding
+from handover.safety.arm import ArmGeometry
+from handover.safety.person import hand_spheres
 
 ON = config.with_values(BASE, {"motion.clear_view.enabled": True, "fsm.keep_reaching": True})
 
@@ -69,6 +72,23 @@ def test_after_reaching_the_arm_waits_where_the_camera_sees_the_hand(planner):
     moved[1, 3] += 0.1
     loop.target(moved)  # the hand moved on: the arm follows
     assert loop.events[-1] == Event.MOTION_STARTED and len(loop.commands) == n + 2
+
+
+def test_the_way_to_a_clear_view_keeps_the_tool_speed_limit(planner):
+    """The standoff is next to the hand: the separation monitor's limit holds on the way there
+    as on every other plan near the hand."""
+    target, view = _view("C")
+    loop = _loop(planner, view)
+    palm = target[:3, 3] - [0.0, 0.0, BASE.perception.target.lift + 0.02]
+    loop.policy.on_person(
+        hand_spheres(np.array(small_hand(palm, 0.02)), np.zeros(3), "panda_link0", 0.0, BASE.safety.person)
+    )
+    loop.target(target)
+    loop.run(15.0, until=Event.TARGET_REACHED)
+    assert loop.policy.clear_view.rested is not None, "no move to a clear view after target_reached"
+    traj, arm = loop.commands[-1], ArmGeometry(planner.robot)
+    fastest = max(arm.tool_speed(q, v) for q, v in zip(traj.positions, traj.velocities, strict=True))
+    assert 0.0 < fastest <= BASE.safety.separation.reduced_speed * 1.02
 
 
 def test_without_clear_view_the_arm_stays_over_the_hand(planner):

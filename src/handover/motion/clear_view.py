@@ -31,9 +31,17 @@ class ClearView:
         self.view: HandView | None = None  # the hand as last seen
         self.rested: np.ndarray | None = None  # the target reached, the arm waiting clear of it
 
-    def move(self, now: float, out: Actions, commander: ArmCommander, target: np.ndarray | None) -> bool:
+    def move(
+        self,
+        now: float,
+        out: Actions,
+        commander: ArmCommander,
+        target: np.ndarray | None,
+        tool_speed: float | None = None,
+    ) -> bool:
         """Move to the standoff around ``target`` (4x4) that keeps the hand in view, when staying
-        hides ``min_gain`` hand pixels more; True when that move was sent."""
+        hides ``min_gain`` hand pixels more, the tool no faster than ``tool_speed`` [m/s] (the
+        separation monitor's limit: the standoff is next to the hand); True when that move was sent."""
         c = self.cfg
         if not c.enabled or self.view is None or target is None:
             return False
@@ -49,7 +57,9 @@ class ClearView:
             return False
         hand = target[:3, 3]
         try:
-            traj, start = commander.plan(now, lambda q0, v0: commander.planner.to_joints(q0, v0, best, keepout=hand))
+            traj, start = commander.plan(
+                now, lambda q0, v0: commander.planner.to_joints(q0, v0, best, keepout=hand, tool_speed=tool_speed)
+            )
         except PlanningError as err:
             out.warnings.append(f"no path to a clear view: {err}")
             return False
