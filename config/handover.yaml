@@ -23,7 +23,7 @@ occlusion:
   poll_period: 0.01       # [s] how often waiting frames are checked against max_wait
   warn_period: 5.0        # [s] throttle of the repeated warnings
   queue: 30               # [messages] image subscriber and publisher queues (1 s at 30 fps: nothing dropped in bursts)
-  wait_offsets: [0.0, 0.0, 0.15, -0.12, 0.0, 0.15, 0.0, -0.12, 0.15, 0.0, 0.12, 0.15, -0.12, -0.12, 0.15, -0.12, 0.12, 0.15]  # [m, x y z triples in panda_link0] waiting poses tried around the target, in preference order (motion/waiting.py)
+  wait_offsets: [0.0, 0.0, 0.15, -0.12, 0.0, 0.15, 0.0, -0.12, 0.15, 0.0, 0.12, 0.15, -0.12, -0.12, 0.15, -0.12, 0.12, 0.15]  # [m, x y z triples in panda_link0] waiting poses tried around the target (in keep_reaching, motion.hover above it), in preference order (motion/waiting.py)
 
 frames:
   base: panda_link0                   # [frame] robot base; world = panda_link0 (SPEC 7)
