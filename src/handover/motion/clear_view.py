@@ -37,11 +37,12 @@ class ClearView:
         out: Actions,
         commander: ArmCommander,
         target: np.ndarray | None,
-        tool_speed: float | None = None,
+        tool_speed: float | None,
     ) -> bool:
         """Move to the standoff around ``target`` (4x4) that keeps the hand in view, when staying
         hides ``min_gain`` hand pixels more, the tool no faster than ``tool_speed`` [m/s] (the
-        separation monitor's limit: the standoff is next to the hand); True when that move was sent."""
+        separation monitor's limit, None for none; required: the standoff is next to the hand);
+        True when that move was sent."""
         c = self.cfg
         if not c.enabled or self.view is None or target is None:
             return False

@@ -171,7 +171,7 @@ class MotionPolicy:
         """keep_reaching: ``target`` raised ``hover`` along panda_link0 z (where the arm waits:
         no grasp follows, and fingers open around the object would be in the way of a hand
         moving on); grasp mode: ``target`` itself."""
-        if not self.keep_reaching or self.m.hover == 0.0:
+        if not self.keep_reaching:
             return target
         raised = target.copy()
         raised[2, 3] += self.m.hover
