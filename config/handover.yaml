@@ -335,7 +335,8 @@ safety:                     # separation monitoring and contact limits near the 
     forearm_max_bend: 75.0  # [deg] largest angle between the forearm and the knuckle-to-wrist direction (a wrist bends up to ~70-80 deg)
     forearm_max_turn: 30.0  # [deg] the second look along the forearm found (its strip centred on it) replaces the first when its axis turns this much at most; more, it took in something else (the body behind)
     sensing_uncertainty: 0.02  # [m] Z_d of ISO/TS 15066 5.5.4, added to every radius: keypoint depth (D415 2.4 mm at 1 m) + MediaPipe landmark error (~1 cm) + camera calibration (~1 cm)
-    velocity_window: 0.2    # [s] the hand's velocity is the slope of its palm centres over this long (perception/person.py); a longer gap between seen hands restarts it at 0 (unknown)
+    velocity_window: 0.2    # [s] the hand's velocity is the slope of its palm centres over this long (perception/person.py), back to the centre before when frames were dropped ...
+    velocity_max_gap: 0.5   # [s] ... up to this long: a lunge the loaded chain sees in two frames 0.23 s apart keeps its speed; a longer gap between seen hands restarts it at 0 (unknown)
   separation:               # speed and separation monitoring, ISO/TS 15066 5.5.4 (ISO 10218-2:2025): S_p = v_h (T_r + T_s) + v_r T_r + S_s + C + Z_d + Z_r, S_s each capsule's braking distance, Z_d in the spheres' radii
     enabled: true           # [bool] the motion policy consults the monitor every tick (false: the arm moves as without one, for comparison)
     human_speed: 1.6        # [m/s] v_h where the hand's own speed does not count: ISO 13855 walking/arm speed 1.6 m/s

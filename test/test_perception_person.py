@@ -41,7 +41,7 @@ def test_the_keypoints_lift_onto_the_hand_also_where_the_depth_has_a_hole_or_the
 
 
 def test_the_palm_velocity_is_the_slope_of_its_centres_and_restarts_after_a_gap():
-    track = PalmVelocity(window=0.2)
+    track = PalmVelocity(window=0.2, max_gap=0.5)
     rng = np.random.default_rng(1)
     v = np.array([0.5, -0.2, 0.1])
     out = [
@@ -51,6 +51,20 @@ def test_the_palm_velocity_is_the_slope_of_its_centres_and_restarts_after_a_gap(
     np.testing.assert_allclose(out[-1], v, atol=0.01)
     np.testing.assert_array_equal(track.update(np.zeros(3), 1.5), 0.0)  # a second's gap: unknown again
     np.testing.assert_array_equal(track.update(np.zeros(3), 1.0), 0.0)  # time went back: unknown
+
+
+def test_a_hand_seen_in_frames_far_apart_keeps_its_speed():
+    """A loaded chain drops frames: a lunge seen 0.23 s apart, longer than the window, still
+    moves at its speed; the window's own centres count alone again once it holds two."""
+    track = PalmVelocity(window=0.2, max_gap=0.5)
+    rest = np.array([0.0, 0.1, 0.85])
+    for t in (0.0, 0.033, 0.067, 0.1):
+        track.update(rest, t)
+    track.update(rest + [0.0, 0.0, -0.01], 0.267)
+    lunged = track.update(rest + [0.0, 0.0, -0.16], 0.5)  # 15 cm in 0.233 s
+    np.testing.assert_allclose(lunged, [0.0, 0.0, -0.15 / 0.233], rtol=1e-6)
+    still = track.update(rest + [0.0, 0.0, -0.16], 0.6)  # both centres in the window: at rest
+    np.testing.assert_allclose(still, 0.0, atol=1e-9)
 
 
 def test_a_frame_gives_the_hand_as_spheres_any_hand_offered_or_not():

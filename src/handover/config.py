@@ -601,6 +601,7 @@ class PersonConfig:
     forearm_max_turn: float
     sensing_uncertainty: float
     velocity_window: float
+    velocity_max_gap: float
 
 
 @dataclasses.dataclass(frozen=True)

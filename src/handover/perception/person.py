@@ -128,18 +128,20 @@ def _forearm_axis(
 
 class PalmVelocity:
     """The palm's velocity [m/s]: the least-squares slope of its centres over the last ``window``
-    seconds. Zeros (unknown) until two centres lie within the window; a gap longer than the
-    window, or time going back (a bag restarted), starts afresh."""
+    seconds, stretched back to the centre before when the window holds only the newest (the
+    chain dropped frames under load: a lunge seen in two frames far apart still has its speed).
+    Zeros (unknown) until two centres are at most ``max_gap`` apart; a longer gap, or time going
+    back (a bag restarted), starts afresh."""
 
-    def __init__(self, window: float) -> None:
-        self.window = window
+    def __init__(self, window: float, max_gap: float) -> None:
+        self.window, self.max_gap = window, max_gap
         self._samples: deque[tuple[float, np.ndarray]] = deque()
 
     def update(self, palm: np.ndarray, stamp: float) -> np.ndarray:
-        if self._samples and not 0.0 < stamp - self._samples[-1][0] <= self.window:
+        if self._samples and not 0.0 < stamp - self._samples[-1][0] <= self.max_gap:
             self._samples.clear()
         self._samples.append((stamp, np.asarray(palm, dtype=float)))
-        while self._samples[0][0] < stamp - self.window:
+        while self._samples[0][0] < stamp - self.window and len(self._samples) > 2:
             self._samples.popleft()
         if len(self._samples) < 2:
             return np.zeros(3)
@@ -156,7 +158,7 @@ class PersonSensor:
 
     def __init__(self, extractor: ExtractorConfig, person: PersonConfig) -> None:
         self.extractor, self.person = extractor, person
-        self.velocity = PalmVelocity(person.velocity_window)
+        self.velocity = PalmVelocity(person.velocity_window, person.velocity_max_gap)
 
     def update(
         self, hand: Hand | None, depth: np.ndarray | None, intr: Intrinsics | None, frame: str, stamp: float
