@@ -11,6 +11,7 @@ from evaluation_records import A, D, above, command, record, small_hand, truth, 
 from handover import config
 from handover.evaluation.experiments import cells, main, plan
 from handover.evaluation.metrics import median, p95
+from handover.evaluation.record import PersonArrival
 from handover.evaluation.report import write_report
 
 CFG = config.load()
@@ -70,7 +71,21 @@ def test_cells_and_report_give_the_reaction_spread_beside_its_mean(tmp_path):
     assert reactive.reaction_median == reactive.reaction_p95 == reactive.reaction == pytest.approx(1.1)
     path = tmp_path / "experiments.md"
     write_report(path, table, _records(), CFG, "--exp 2")
-    assert "| exp2 | no | proposed | 1.100 | 1.100 | - |" in path.read_text()
+    assert "| exp2 | no | proposed | 1.100 | 1.100 | - | - | - |" in path.read_text()
+
+
+def test_cells_and_report_give_how_old_the_person_was_when_the_motion_side_saw_it(tmp_path):
+    """The sensing part of T_r: each /person_geometry's arrival minus its frame's stamp."""
+    records = _records()
+    records[0][1].person = [
+        PersonArrival(t=2.0 + 0.1 * k + age, stamp=2.0 + 0.1 * k) for k, age in enumerate([0.1, 0.1, 0.3])
+    ]
+    table = cells(CFG, records)
+    reactive = next(c for c in table if c.variant.strategy == "reactive")
+    assert reactive.sensing_median == pytest.approx(0.1) and reactive.sensing_p95 == pytest.approx(0.28)
+    path = tmp_path / "experiments.md"
+    write_report(path, table, records, CFG, "--exp 2")
+    assert "| exp2 | no | proposed | 1.100 | 1.100 | - | 0.100 | 0.280 |" in path.read_text()
 
 
 def test_the_p95_lies_between_the_median_and_the_largest():

@@ -134,10 +134,11 @@ def test_json_round_trip(tmp_path):
         events=[[1.0, "hand_seen"]],
         commands=[command(1.0, A)],
         timing=[{"t": 3.0, "figure": "total", "seconds": 2.0}],
+        person=[[2.1, 2.0]],
     )
     path = tmp_path / "runs" / "r.json"
     rec.save(path)
-    assert RunRecord.load(path) == rec
+    assert RunRecord.load(path) == rec and RunRecord.load(path).person[0].stamp == 2.0
     assert not list(path.parent.glob("*.part"))
 
 

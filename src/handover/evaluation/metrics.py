@@ -88,6 +88,7 @@ class RunMetrics:
     handover: list[float] = dataclasses.field(default_factory=list)  # [s] hand_seen -> grasped, per grasp
     safety: SafetyFigures | None = None  # None: not measured (no joints or no 3D hand recorded)
     handovers: list[Handover] = dataclasses.field(default_factory=list)  # grasp mode, measured runs
+    sensing: list[float] = dataclasses.field(default_factory=list)  # [s] each person geometry's age on arrival
 
     def outcomes(self, outcome: Outcome) -> int:
         return sum(h.outcome is outcome for h in self.handovers)
@@ -214,6 +215,9 @@ class Cell:
     reaction_median: float | None = None  # [s]
     reaction_p95: float | None = None  # [s]
     handover_median: float | None = None  # [s]
+    # the age of the person's geometry when the motion side received it (T_r's sensing part)
+    sensing_median: float | None = None  # [s]
+    sensing_p95: float | None = None  # [s]
 
     @classmethod
     def from_dict(cls, data: dict) -> Cell:
@@ -233,6 +237,7 @@ class Cell:
         metrics = [m for _, m in runs]
         reactions = [x for m in metrics for x in m.reactions]
         handovers = [x for m in metrics for x in m.handover]
+        sensing = [x for m in metrics for x in m.sensing]
         return cls(
             exp=exp,
             variant=variant,
@@ -249,6 +254,8 @@ class Cell:
             reaction_median=median(reactions),
             reaction_p95=p95(reactions),
             handover_median=median(handovers),
+            sensing_median=median(sensing),
+            sensing_p95=p95(sensing),
             min_separation=_extreme([r.min_separation for r in per_run], min),
             peak_tool_speed=_extreme([r.peak_tool_speed for r in per_run], max),
             **{k: _total([getattr(r, k) for r in per_run]) for k in ("protective_stop", "contacts", *Outcome)},
@@ -391,4 +398,5 @@ def evaluate(record: RunRecord, cfg: EvaluationConfig, judge: SafetyJudge | None
         handovers=safety.handovers(record, safety.contact_starts(samples), cfg.handover_timeout)
         if samples is not None and record.meta.variant.mode == "grasp"
         else [],
+        sensing=[p.t - p.stamp for p in record.person],
     )

@@ -13,7 +13,8 @@ order, so that the file stays compact and readable (``RunRecord`` maps them back
 - ``tcp``: :class:`TcpSample`, the gripper TCP (panda_hand_tcp) in panda_link0 from /joint_states;
 - ``joints``: :class:`JointSample`, the arm's joint positions and velocities at the same instants;
 - ``timing``: the timer node's /handover_timing JSON figures, each with the ``t`` it arrived;
-- ``truth``: :class:`TruthFrame` per frame of the bag's /ground_truth.
+- ``truth``: :class:`TruthFrame` per frame of the bag's /ground_truth;
+- ``person``: :class:`PersonArrival` per /person_geometry, when it arrived and its image's stamp.
 """
 
 from __future__ import annotations
@@ -92,6 +93,14 @@ class TruthFrame(NamedTuple):
     keypoints: list[list[float]] = []  # noqa: RUF012 (a NamedTuple default, never mutated)
 
 
+class PersonArrival(NamedTuple):
+    """One /person_geometry as the motion side receives it: ``t - stamp`` is how old the
+    separation monitor's view of the person is (the sensing part of its reaction time T_r)."""
+
+    t: float
+    stamp: float  # [s] the camera frame's stamp
+
+
 _ROWS: dict[str, type[tuple]] = {
     "events": Stamped,
     "states": Stamped,
@@ -100,6 +109,7 @@ _ROWS: dict[str, type[tuple]] = {
     "tcp": TcpSample,
     "joints": JointSample,
     "truth": TruthFrame,
+    "person": PersonArrival,
 }
 
 
@@ -141,6 +151,7 @@ class RunRecord:
     joints: list[JointSample] = dataclasses.field(default_factory=list)
     timing: list[dict[str, Any]] = dataclasses.field(default_factory=list)
     truth: list[TruthFrame] = dataclasses.field(default_factory=list)
+    person: list[PersonArrival] = dataclasses.field(default_factory=list)
 
     def __post_init__(self) -> None:
         """Rows given as plain lists (the JSON's) become named rows; a row of the wrong length is

@@ -80,6 +80,7 @@ def summarise(record: RunRecord, cfg: EvaluationConfig, judge: safety.SafetyJudg
         f"  time to handover (hand_seen -> fingers closed on the object): {_seconds(metrics.handover)}",
         f"  total (hand_seen -> end): {_seconds(metrics.total)}",
         f"  reaction latency (hand starts to move -> new trajectory): {_seconds(metrics.reactions)}",
+        f"  person geometry's age on arrival (camera frame -> /person_geometry): {_seconds(metrics.sensing)}",
         *([_safety_line(metrics, v.mode == "grasp")] if judge is not None else []),
         f"  recorded: {len(record.events)} events, {len(record.commands)} commands ({metrics.stops} stops), "
         f"{len(record.targets)} targets, {len(record.tcp)} TCP samples, {len(record.truth)} truth frames",
@@ -308,18 +309,22 @@ def _summary(cells: list[Cell], variants: list[tuple], names: list[str]) -> list
             + " |"
         )
     spread = [
-        "Reaction latency (hand starts to move -> new trajectory) and time to handover (hand_seen ->",
-        "fingers closed), median and p95 over every figure of every run of the cell:",
+        "Reaction latency (hand starts to move -> new trajectory), time to handover (hand_seen ->",
+        "fingers closed) and the person's geometry's age when the motion side received it (camera",
+        "frame -> /person_geometry: the sensing part of the separation monitor's reaction time T_r,",
+        "`safety.separation.reaction_time` with the motion tick and the command lead), median and",
+        "p95 over every figure of every run of the cell:",
         "",
-        "| experiment | occlusion | variant | reaction median [s] | reaction p95 [s] | to handover median [s] |",
-        "|---|---|---|---|---|---|",
+        "| experiment | occlusion | variant | reaction median [s] | reaction p95 [s] | to handover median [s] "
+        "| sensing median [s] | sensing p95 [s] |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for exp, occlusion in _sections(cells):
         pick = _pick(cells, exp, occlusion)
         for v, name in zip(variants, names, strict=True):
             if v in pick:
                 c = pick[v]
-                figures = (c.reaction_median, c.reaction_p95, c.handover_median)
+                figures = (c.reaction_median, c.reaction_p95, c.handover_median, c.sensing_median, c.sensing_p95)
                 spread.append(
                     f"| {exp} | {'yes' if occlusion else 'no'} | {name} | " + " | ".join(map(_fmt, figures)) + " |"
                 )

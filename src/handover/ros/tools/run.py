@@ -4,7 +4,7 @@
 subprocess on a private ROS master (a free port of its own), so runs never see each other or a
 user's master. This process records /event, /state, the controller's commands, the targets,
 the gripper TCP (forward kinematics of /joint_states, the motion library's PandaRobot) with the
-joint positions and velocities it came from, and
+joint positions and velocities it came from, when each /person_geometry arrived, and
 /handover_timing with rospy, in sim (= bag) time. The player is required in reactive.launch, so
 the launch exits when the bag has played; a wall-clock timeout catches a graph that hangs. The
 ground truth is read from the bag file afterwards.
@@ -38,6 +38,7 @@ from handover.config import Config
 from handover.evaluation.record import (
     Command,
     JointSample,
+    PersonArrival,
     RunMeta,
     RunRecord,
     Stamped,
@@ -47,7 +48,7 @@ from handover.evaluation.record import (
 )
 from handover.evaluation.variant import Variant
 from handover.motion.robot import ARM_JOINTS, PandaRobot
-from handover.msg import PoseStampedTyped
+from handover.msg import PersonGeometry, PoseStampedTyped
 from handover.ros import topics
 from handover.ros.convert import msg_to_trajectory
 from handover.ros.entry import quiet_interrupt
@@ -96,6 +97,7 @@ class Recorder:
         rospy.Subscriber(config.motion.command_topic, JointTrajectory, self.on_command, queue_size=20)
         rospy.Subscriber(topics.TARGET_TYPED, PoseStampedTyped, self.on_target, queue_size=20)
         rospy.Subscriber(topics.JOINT_STATES, JointState, self.on_joints, queue_size=50)
+        rospy.Subscriber(topics.PERSON, PersonGeometry, self.on_person, queue_size=20)
 
     def on_event(self, msg: String) -> None:
         with self.lock:
@@ -134,6 +136,10 @@ class Recorder:
         p = msg.posestamped.pose.position
         with self.lock:
             self.record.targets.append(Target(t=rospy.get_time(), wall=time.monotonic(), x=p.x, y=p.y, z=p.z))
+
+    def on_person(self, msg: PersonGeometry) -> None:
+        with self.lock:
+            self.record.person.append(PersonArrival(t=rospy.get_time(), stamp=msg.header.stamp.to_sec()))
 
     def on_joints(self, msg: JointState) -> None:
         now = rospy.get_time()
