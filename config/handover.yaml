@@ -196,7 +196,7 @@ motion:
   gripper:
     open_width: 0.04          # [m] finger opening (each finger) before a grasp
     closed_width: 0.0         # [m] finger opening commanded to close the hand
-    close_time: 1.0           # [s] time allowed for the hand to close before going home
+    close_time: 1.0           # [s] time allowed for the hand to close before going home; franka: sooner, once the grasp action says the fingers hold the object
     speed: 0.05               # [m/s] finger speed (the sim controller animates the fingers with it)
     topic: /panda_motion/gripper_width  # [topic] std_msgs/Float64 finger width command to the simulated controller (motion.robot.interface sim)
   sim:

@@ -96,10 +96,15 @@ def test_a_grasp_that_holds_nothing_is_no_handover(planner):
     np.testing.assert_allclose(loop.sim.state(loop.now)[0], planner.robot.home, atol=BASE.motion.home_tolerance)
 
 
-def test_a_grasp_that_holds_the_object_ends_the_handover(planner):
+def test_a_grasp_that_holds_the_object_ends_the_handover_without_waiting_out_the_close_time(planner):
     loop = FrankaLoop(planner)
     loop.target(A)
     loop.run(8.0, until=Event.TARGET_REACHED)
+    loop.run(0.3)  # the fingers close at 0.1 m/s onto the object
+    answered = loop.now
     loop.apply(loop.policy.on_grasp_result(True, loop.now))
+    loop.run(0.1, until=Event.GRASPED)
+    assert Event.GRASPED in loop.events, f"still waiting {BASE.motion.gripper.close_time} s after the answer"
+    assert loop.now - answered < 0.1
     loop.run(10.0, until=Event.END)
     assert Event.GRASP_FAILED not in loop.events and Event.END in loop.events

@@ -1,11 +1,14 @@
-"""The grasp sequence: stop at the target, close the hand, wait ``close_time`` (then the policy
-tells ``grasped``), and once home ``end`` (and ``start``).
+"""The grasp sequence: stop at the target, close the hand, wait until the gripper says it holds
+the object or ``close_time`` has passed (then the policy tells ``grasped``), and once home
+``end`` (and ``start``).
 
 :class:`GraspSequence` holds the hand's side of it (the width last commanded, when closing is
 over) and the events that end a handover; the policy brings the arm home in between. With
 ``start_after_end`` the ``start`` after ``end`` (MOVING_DOWN -> IDLE) lets the next cycle begin
-by itself. A grasp the gripper reports empty (franka_ros answers; the simulation never does) is
-``grasp_failed`` at once and, home again, ``start`` without ``end``: no handover was made.
+by itself. franka_ros answers a grasp when its fingers stop (the simulation never does): holding
+the object, the wait is over at once (a 0.1 m/s grasp takes a few tenths of a second, not the
+whole ``close_time``); holding nothing, it is ``grasp_failed`` at once and, home again,
+``start`` without ``end``: no handover was made.
 """
 
 from __future__ import annotations
@@ -41,6 +44,10 @@ class GraspSequence:
         """No answer said this grasp holds nothing (the simulation never answers)."""
         return not self._failed
 
+    def held(self, now: float) -> None:
+        """The gripper holds the object: the hand is closed now."""
+        self._closed_at = min(self._closed_at, now)
+
     def failed(self, out: Actions) -> None:
         """The gripper holds nothing: tell ``grasp_failed``; home again there is no ``end``."""
         self._failed = True
@@ -48,7 +55,8 @@ class GraspSequence:
         out.warnings.append("the gripper holds nothing: no handover; going home")
 
     def closed(self, now: float) -> bool:
-        """The hand has had ``close_time`` to close: time to go home."""
+        """The gripper said it holds the object, or the hand has had ``close_time`` to close:
+        time to go home."""
         return now >= self._closed_at
 
     def end(self, out: Actions) -> None:

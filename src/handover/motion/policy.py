@@ -17,7 +17,7 @@ so that a test can play a whole handover without ROS. Every call returns
   play the command (it refused it and stopped): the command is forgotten and the arm carries on
   as after lost joint states, planned from what they say;
 - the grasp sequence (:mod:`handover.motion.grasp`): target_reached -> stop, close the hand, wait
-  ``close_time``, ``grasped``, go home, ``end`` (a grasp the gripper reports empty:
+  for the gripper's answer (at most ``close_time``), ``grasped``, go home, ``end`` (a grasp the gripper reports empty:
   ``grasp_failed``, home, no ``grasped``, no ``end``); until ``grasped`` the reactive strategy
   may give it up (:meth:`MotionPolicy.yield_to`), and a TRACKING heard while closing opens the
   hand (the next target replans). In keep_reaching target_reached does not grasp: the arm waits
@@ -155,11 +155,14 @@ class MotionPolicy:
         return out
 
     def on_grasp_result(self, held: bool, now: float) -> Actions:
-        """The gripper's answer to the grasp: holding nothing, the arm still goes home, with
-        ``grasp_failed`` and no ``end``."""
+        """The gripper's answer to the grasp: holding the object, ``grasped`` and home at the
+        next tick; holding nothing, the arm still goes home, with ``grasp_failed`` and no ``end``."""
         out = Actions()
-        if not held and self.grasping:
-            self.grasp.failed(out)
+        if self.grasping:
+            if held:
+                self.grasp.held(now)
+            else:
+                self.grasp.failed(out)
         return out
 
     def on_target(self, target: np.ndarray, now: float) -> Actions:
