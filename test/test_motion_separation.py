@@ -118,10 +118,23 @@ def test_near_the_hand_the_tool_keeps_the_reduced_speed(planner):
     assert max(speeds) <= SAFETY.separation.reduced_speed * 1.01
 
 
+FAR = (np.array([-1.5, 1.5, 0.2]), np.zeros(3))  # a palm behind the robot, 2 m from the arm
+
+
+def test_no_person_seen_yet_means_the_reduced_speed_and_one_far_away_full_speed(planner):
+    """A target that comes before the hand's geometry (a subscription connecting late) is
+    approached at the reduced speed; the person seen far away lifts the limit."""
+    unseen = Loop(planner)
+    unseen.target(A)
+    assert unseen.policy.separation.verdict.tool_speed_limit == BASE.safety.separation.reduced_speed
+    far = HandLoop(planner, lambda t: FAR)
+    far.target(A)
+    assert unseen.commands[0].duration > 1.1 * far.commands[0].duration
+
+
 def test_far_from_the_hand_the_plan_is_untouched(planner):
-    far = (np.array([-1.5, 1.5, 0.2]), np.zeros(3))
-    watched = HandLoop(planner, lambda t: far)
-    unwatched = Loop(planner)
+    watched = HandLoop(planner, lambda t: FAR)
+    unwatched = Loop(planner, values={"safety.separation.enabled": False})
     for loop in (watched, unwatched):
         loop.target(A)
         loop.run(8.0, until=Event.TARGET_REACHED)
@@ -135,7 +148,7 @@ def test_far_from_the_hand_the_plan_is_untouched(planner):
 def test_switched_off_the_monitor_leaves_the_plans_as_they_were(planner):
     near = (PALM_UNDER_A, np.zeros(3))
     off = HandLoop(planner, lambda t: near, values={"safety.separation.enabled": False})
-    unwatched = Loop(planner)
+    unwatched = HandLoop(planner, lambda t: FAR)  # full speed: the person is seen far away
     for loop in (off, unwatched):
         loop.target(A)
         loop.run(8.0, until=Event.TARGET_REACHED)

@@ -336,14 +336,15 @@ def test_retuned_replan_thr_applies_to_the_next_target(planner):
 def test_retuned_speed_scaling_slows_the_next_plan():
     """Half the velocity and acceleration scaling, set live: the same plan from home takes longer."""
     planner = MotionPlanner(BASE.motion)  # retuning sets the planner's limits: not the shared one
-    before = Loop(planner).policy.on_target(A, DT).trajectory.duration
+    off = {"safety.separation.enabled": False}  # the profile's own limits, no tool speed limit
+    before = Loop(planner, values=off).policy.on_target(A, DT).trajectory.duration
     profile = f"motion.profiles.{BASE.motion.profile}"
     scaling = getattr(BASE.motion.profiles, BASE.motion.profile)
     slow = {
         f"{profile}.velocity_scaling": scaling.velocity_scaling / 2,
         f"{profile}.acceleration_scaling": scaling.acceleration_scaling / 2,
     }
-    loop = Loop(planner)
+    loop = Loop(planner, values=off)
     retune(loop.policy, config.with_values(loop.cfg, slow))
     after = loop.policy.on_target(A, DT).trajectory.duration
     assert after > 1.5 * before

@@ -54,9 +54,13 @@ def test_far_is_free_at_the_profile_speed(arm):
     assert v.separation > v.s_p == pytest.approx(protective_separation(S.human_speed, 0.0, S))
 
 
-def test_no_person_seen_is_free(arm):
-    v = SeparationMonitor(CFG, arm).update(HOME, REST, None, 0.0)
-    assert (v.zone, v.tool_speed_limit, v.nearest) == (Zone.FREE, None, "")
+def test_no_person_seen_yet_is_the_reduced_zone_and_one_seen_far_away_is_free(arm):
+    """Full speed needs the person seen far away: a target can come before the hand's geometry."""
+    monitor = SeparationMonitor(CFG, arm)
+    v = monitor.update(HOME, REST, None, 0.0)
+    assert (v.zone, v.tool_speed_limit, v.nearest) == (Zone.REDUCED, S.reduced_speed, "")
+    assert monitor.update(HOME, REST, hand(FAR), 1.0).zone is Zone.REDUCED  # laxer only once clear ...
+    assert monitor.update(HOME, REST, hand(FAR), 1.0 + S.resume_after).zone is Zone.FREE  # ... for resume_after
 
 
 def test_inside_the_default_separation_is_the_reduced_zone(arm):

@@ -14,7 +14,10 @@ those. The zones, from the least to the most restrictive:
 - FREE (no limit: the profile's own): every capsule farther than S_p(human_speed, v_r,i), ISO
   13855's default 1.6 m/s for a hand whose speed is not relied on.
 - REDUCED (the tool at ``reduced_speed``, ISO 10218-1's 250 mm/s): some capsule is nearer than
-  that: the handover zone. From here S_p is computed with the hand's MEASURED speed v_h,i.
+  that: the handover zone. From here S_p is computed with the hand's MEASURED speed v_h,i. Also
+  before any person is seen: the arm only ever reaches for a hand, and a target can come before
+  the geometry of the same hand does (a subscription connecting late at start-up), so full
+  speed needs a person seen far away, not one not yet seen.
 - CONTACT (the tool at min(reduced_speed, the permitted contact speed)): a gripper capsule
   (hand, fingers) is within ``contact_distance`` of the person. Power and force limiting governs
   the last centimetres: the permitted contact speed is :func:`permitted_contact_speed` for the
@@ -106,7 +109,7 @@ class SeparationMonitor:
 
     def update(self, q: np.ndarray, dq: np.ndarray, person: PersonGeometry | None, now: float) -> Verdict:
         """The verdict for the arm at ``q`` [rad] moving at ``dq`` [rad/s] at ``now`` [s] against
-        ``person`` in panda_link0 (None: no person seen yet)."""
+        ``person`` in panda_link0 (None: no person seen yet, the reduced zone)."""
         s, c = self.cfg.separation, self.cfg.contact
         q, dq = np.asarray(q, dtype=float), np.asarray(dq, dtype=float)
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq)) and np.isfinite(now)):
@@ -115,7 +118,7 @@ class SeparationMonitor:
             )
         if person is None:
             free = protective_separation(s.human_speed, 0.0, s)
-            return self._verdict(self._hold(Zone.FREE, now), np.inf, free, "", "no person seen")
+            return self._verdict(self._hold(Zone.REDUCED, now), np.inf, free, "", "no person seen yet")
         if not all(np.all(np.isfinite(a)) for a in (person.centers, person.radii, person.velocity, person.stamp)):
             return self._verdict(self._hold(Zone.STOP, now), np.inf, np.nan, "", "the person's geometry is not finite")
         person, note = self._aged(person, now)
