@@ -211,7 +211,7 @@ motion:
     action_grace: 1.0         # [s] franka, arm auto: the command topic is taken only when follow_joint_trajectory has not answered this long after the topic's subscriber appeared
     grasp_force: 20.0         # [N] franka: grasp force (gripper_action: max_effort)
     grasp_speed: 0.1          # [m/s] franka: finger speed of move and grasp
-    epsilon_inner: 0.01       # [m] franka: the grasp succeeds with the fingers up to this much closer than the box's width across them
+    epsilon_inner: 0.02       # [m] franka: the grasp succeeds with the fingers up to this much closer than the box's width across them: the perceived box is wider than the object (a 2.5 cm block measured 3.1-3.7 cm across the fingers in test_two_hosts), and an empty grasp still closes below it
     epsilon_outer: 0.01       # [m] franka: ... or up to this much wider
     heartbeat_rate: 20.0      # [Hz] std_msgs/Header on handover/heartbeat, which franka_guard on the robot PC watches
     clock_tolerance: 0.02     # [s] franka: the robot's joint-state stamps this far from the local clock (smallest stamp-to-arrival delay) -> clock_offset
