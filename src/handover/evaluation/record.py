@@ -94,8 +94,9 @@ class TruthFrame(NamedTuple):
 
 
 class PersonArrival(NamedTuple):
-    """One /person_geometry as the motion side receives it: ``t - stamp`` is how old the
-    separation monitor's view of the person is (the sensing part of its reaction time T_r)."""
+    """One /person_geometry as the recorder receives it, a subscriber beside panda_motion's:
+    ``t - stamp`` is how old the person's geometry is on arrival (the sensing part of the
+    separation monitor's reaction time T_r; a late connection of panda_motion's own is not seen)."""
 
     t: float
     stamp: float  # [s] the camera frame's stamp

@@ -310,8 +310,8 @@ def _summary(cells: list[Cell], variants: list[tuple], names: list[str]) -> list
         )
     spread = [
         "Reaction latency (hand starts to move -> new trajectory), time to handover (hand_seen ->",
-        "fingers closed) and the person's geometry's age when the motion side received it (camera",
-        "frame -> /person_geometry: the sensing part of the separation monitor's reaction time T_r,",
+        "fingers closed) and the person's geometry's age on arrival (camera frame -> /person_geometry",
+        "at the recorder, a subscriber beside panda_motion: the sensing part of the monitor's T_r,",
         "`safety.separation.reaction_time` with the motion tick and the command lead), median and",
         "p95 over every figure of every run of the cell:",
         "",

@@ -116,9 +116,9 @@ class SeparationMonitor:
             return self._verdict(
                 self._hold(Zone.STOP, now), np.inf, np.nan, "", "the joint state or the time is not finite"
             )
-        if person is None:
-            free = protective_separation(s.human_speed, 0.0, s)
-            return self._verdict(self._hold(Zone.REDUCED, now), np.inf, free, "", "no person seen yet")
+        if person is None:  # no measured hand speed: S_p at the default one
+            s_p = protective_separation(s.human_speed, 0.0, s)
+            return self._verdict(self._hold(Zone.REDUCED, now), np.inf, s_p, "", "no person seen yet")
         if not all(np.all(np.isfinite(a)) for a in (person.centers, person.radii, person.velocity, person.stamp)):
             return self._verdict(self._hold(Zone.STOP, now), np.inf, np.nan, "", "the person's geometry is not finite")
         person, note = self._aged(person, now)
