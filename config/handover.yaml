@@ -196,8 +196,9 @@ motion:
   gripper:
     open_width: 0.04          # [m] finger opening (each finger) before a grasp
     closed_width: 0.0         # [m] finger opening commanded to close the hand
-    close_time: 1.0           # [s] time allowed for the hand to close before going home; franka: sooner, once the grasp action says the fingers hold the object
-    speed: 0.05               # [m/s] finger speed (the sim controller animates the fingers with it)
+    close_time: 1.0           # [s] time allowed for the hand to close before going home; sooner once the fingers hold the object (franka: the grasp action says so; sim: the fingers are at the grasp width)
+    speed: 0.05               # [m/s] finger speed (the sim controller animates the fingers with it; franka's grasp_speed is the width's, twice it)
+    arrive_tolerance: 0.0005  # [m] sim: fingers this close to the grasp's finger position hold the object (the simulation has no object to stop them)
     topic: /panda_motion/gripper_width  # [topic] std_msgs/Float64 finger width command to the simulated controller (motion.robot.interface sim)
   sim:
     rate: 125.0               # [Hz] /joint_states rate of the simulated controller (>= 100 Hz)

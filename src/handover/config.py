@@ -321,6 +321,7 @@ class GripperConfig:
     closed_width: float
     close_time: float
     speed: float
+    arrive_tolerance: float
     topic: str
 
 

@@ -5,9 +5,10 @@ the object or ``close_time`` has passed (then the policy tells ``grasped``), and
 :class:`GraspSequence` holds the hand's side of it (the width last commanded, when closing is
 over) and the events that end a handover; the policy brings the arm home in between. With
 ``start_after_end`` the ``start`` after ``end`` (MOVING_DOWN -> IDLE) lets the next cycle begin
-by itself. franka_ros answers a grasp when its fingers stop (the simulation never does): holding
-the object, the wait is over at once (a 0.1 m/s grasp takes a few tenths of a second, not the
-whole ``close_time``); holding nothing, it is ``grasp_failed`` at once and, home again,
+by itself. franka_ros answers a grasp when its fingers stop, and the simulation once its fingers
+are at the grasp's width: holding the object, the wait is over at once (a 0.1 m/s grasp takes a
+few tenths of a second, not the whole ``close_time``, which is left for a gripper that does not
+answer); holding nothing (franka only), it is ``grasp_failed`` at once and, home again,
 ``start`` without ``end``: no handover was made.
 """
 
@@ -41,7 +42,7 @@ class GraspSequence:
 
     @property
     def holds(self) -> bool:
-        """No answer said this grasp holds nothing (the simulation never answers)."""
+        """No answer said this grasp holds nothing."""
         return not self._failed
 
     def held(self, now: float) -> None:

@@ -4,7 +4,10 @@ publishes the heartbeat and reports what the robot answers as events.
 ``motion.robot.interface`` chooses the robot:
 
 - ``sim``: the simulated controller (sim_controller): JointTrajectory on ``motion.command_topic``,
-  the finger width as std_msgs/Float64 on ``motion.gripper.topic``. Nothing is awaited.
+  each finger's position as std_msgs/Float64 on ``motion.gripper.topic`` (a grasp: half the
+  width the caller gives). Nothing is awaited but the fingers: a grasp holds the object once
+  the joint states show them at its position (``fingers``), since the simulation has no object
+  to stop them where franka_gripper would answer.
 - ``franka``: franka_ros on a robot PC. The arm through the controller's follow_joint_trajectory
   action where its server answers (``arm`` auto or action), else (auto: not ``action_grace`` s after
   the topic's subscriber appeared) its command topic; an aborted
@@ -60,6 +63,7 @@ class RobotLink:
         self.follow: actionlib.SimpleActionClient | None = None
         self.hands: dict[str, actionlib.SimpleActionClient] = {}
         self.width_pub: rospy.Publisher | None = None
+        self._grasp_finger: float | None = None  # sim: where the fingers of the running grasp close to [m]
         if self.franka:
             if self.r.arm in ("auto", "action"):
                 self.follow = actionlib.SimpleActionClient(topics.FRANKA_FOLLOW, FollowJointTrajectoryAction)
@@ -149,7 +153,8 @@ class RobotLink:
         if not self._sendable("gripper command"):
             return
         if self.width_pub is not None:
-            self.width_pub.publish(Float64(finger))
+            self._grasp_finger = None if grasp_width is None else 0.5 * grasp_width
+            self.width_pub.publish(Float64(finger if grasp_width is None else self._grasp_finger))
             return
         r = self.r
         if "command" in self.hands:  # control_msgs/GripperCommand: one finger's opening; effort > 0 grasps
@@ -165,6 +170,20 @@ class RobotLink:
             epsilon = GraspEpsilon(inner=r.epsilon_inner, outer=r.epsilon_outer)
             goal = GraspGoal(width=grasp_width, epsilon=epsilon, speed=r.grasp_speed, force=r.grasp_force)
             self.hands["grasp"].send_goal(goal, done_cb=self.health.guard(self._grasp_done))
+
+    @property
+    def awaits_fingers(self) -> bool:
+        """sim: a grasp is running, so the fingers' joint states tell when it holds the object."""
+        return self._grasp_finger is not None
+
+    def fingers(self, position: float) -> bool:
+        """sim: the fingers are at ``position`` [m, each]; True once, when that is the running
+        grasp's (within ``motion.gripper.arrive_tolerance``): it holds the object now."""
+        goal = self._grasp_finger
+        if goal is None or abs(position - goal) > self.m.gripper.arrive_tolerance:
+            return False
+        self._grasp_finger = None
+        return True
 
     def _sendable(self, what: str) -> bool:
         if not self.ready:

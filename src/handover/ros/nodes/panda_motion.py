@@ -49,7 +49,7 @@ from handover.motion.actions import Actions
 from handover.motion.clock import ClockOffset
 from handover.motion.planner import MotionPlanner
 from handover.motion.policy import make_policy, retune
-from handover.motion.robot import ARM_JOINTS
+from handover.motion.robot import ARM_JOINTS, FINGER_JOINTS
 from handover.motion.timing import JointHistory
 from handover.motion.waiting import HandView
 from handover.msg import BoundingBox3DStamped, Keypoints2D, PersonGeometry, PoseStampedTyped
@@ -135,14 +135,21 @@ class PandaMotionNode:
         state = validate.joint_state(msg, ARM_JOINTS, self.cfg.motion.velocity_limits, self.cfg.inputs)
         if state is None:
             return  # another device's joints (e.g. the gripper alone)
+        fingers = None
+        if self.link.awaits_fingers:
+            speeds = (self.cfg.motion.gripper.speed,) * len(FINGER_JOINTS)
+            fingers = validate.joint_state(msg, FINGER_JOINTS, speeds, self.cfg.inputs)
         with self.lock:
             # measured when, on this clock: the robot's stamp plus its clock's offset (franka_ros)
             measured = stamp + (self.clock.offset if self.clock is not None else 0.0)
             self.policy.on_joint_state(*state, now, measured)
             self.q = state[0]
             note = self.history.add(stamp or now, state[0], now)
+            held = fingers is not None and self.link.fingers(float(fingers[0][0]))
         if note is not None:
             self.health.warn(note)
+        if held:
+            self.on_grasp(True)
         if self.clock is not None and stamp:
             self.check_clock(stamp, now)
 
@@ -302,7 +309,7 @@ class PandaMotionNode:
                 self.path_pub.publish(path_marker(Header(stamp=stamp, frame_id=self.base), np.array(tcp)))
         if actions.gripper is not None:
             closing = actions.gripper < self.cfg.motion.gripper.open_width
-            self.link.hand(actions.gripper, self.grasp_width() if closing and self.link.franka else None)
+            self.link.hand(actions.gripper, self.grasp_width() if closing else None)
         for event in actions.events:
             self.tell(event)
 
