@@ -143,7 +143,7 @@ motion:
       acceleration_scaling: 0.1   # [fraction] of acceleration_limits
     fast:                     # default: about 0.5 m/s at the hand over the workspace, inside the 0.5-1 m/s people accept near them, and 4x the thesis's reactivity
       velocity_scaling: 0.4       # [fraction] of velocity_limits
-      acceleration_scaling: 0.3   # [fraction] of acceleration_limits (a stop from full scaled speed still takes < 0.35 s)
+      acceleration_scaling: 0.4   # [fraction] of acceleration_limits (a stop from full scaled speed takes < 0.3 s; the ramps into and out of the zone's 0.25 m/s are shorter than at 0.3)
   velocity_limits: [2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61]   # [rad/s] Panda joints 1-7 (SPEC 8)
   acceleration_limits: [15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0]     # [rad/s^2] Panda joints 1-7 (SPEC 8)
   home: [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]                 # [rad] home joint pose (SPEC 7)
@@ -342,7 +342,7 @@ safety:                     # separation monitoring and contact limits near the 
     enabled: true           # [bool] the motion policy consults the monitor every tick (false: the arm moves as without one, for comparison)
     human_speed: 1.6        # [m/s] v_h where the hand's own speed does not count: ISO 13855 walking/arm speed 1.6 m/s
     reaction_time: 0.36     # [s] T_r: camera frame to the stop command: the person geometry's age on arrival (p95 0.11-0.12 s in experiments 1-3, the report's sensing column) + a motion tick (0.02) + command_lead (0.06) is 0.19-0.20 s; 0.36 s leaves room for a loaded machine (results/README.md: up to 0.61 s beside two busy loops)
-    stop_time: 0.39         # [s] T_s: stop_trajectory from the fast profile's top joint speeds takes max_i v_i / a_i = 0.87 / 2.25 = 0.387 s (python3 scripts/bench_safety.py: stop_time_max); the watchdog's measured stops (0.25-0.28 s) start below top speed. S_s is each capsule's own braking displacement from its joint speeds (safety/arm.py)
+    stop_time: 0.39         # [s] T_s, an upper bound: stop_trajectory from the fast profile's top joint speeds takes max_i v_i / a_i = 0.87 / 3.0 = 0.29 s (python3 scripts/bench_safety.py: stop_time_max); 0.39 s is that stop at the former acceleration_scaling 0.3, kept as margin. S_s is each capsule's own braking displacement from its joint speeds (safety/arm.py)
     intrusion: 0.0          # [m] C: ISO 13855's reach through a detection plane; 0 because the tracked geometry is the hand itself (its fingers are spheres), not a plane it reaches through
     robot_uncertainty: 0.01 # [m] Z_r: the arm's position error at the link surfaces (joint encoders ~1e-4 rad x 1 m, the capsules bound the meshes outward) and the joint state's age at 30 Hz x 0.25 m/s
     reduced_speed: 0.25     # [m/s] the tool's speed limit inside the handover zone: ISO 10218-1 reduced speed, 250 mm/s at the TCP
@@ -353,7 +353,7 @@ safety:                     # separation monitoring and contact limits near the 
     stale_speed_floor: 0.05 # [m/s] ... measured hand speeds up to this count as rest (the palm velocity's noise; the hidden grasp has 1.9 cm to spare at panda_link7) ...
     max_growth: 0.15        # [m] ... capped at this
   contact:                  # power and force limiting for the last centimetres, ISO/TS 15066 Annex A (hand/fingers)
-    contact_distance: 0.2   # [m] the gripper this near the hand's spheres is in the contact zone: the tool at min(reduced_speed, permitted contact speed), only contact faster than that a stop reason; above the gripper's S_p descending at reduced_speed onto a resting hand, 0.12 m (python3 scripts/bench_safety.py: s_p_reduced_approach_m)
+    contact_distance: 0.2   # [m] the gripper this near the hand's spheres is in the contact zone: the tool at min(reduced_speed, permitted contact speed), only contact faster than that a stop reason; above the gripper's S_p descending at reduced_speed onto a resting hand, 0.11 m (python3 scripts/bench_safety.py: s_p_reduced_approach_m)
     permitted_force: 140.0  # [N] Annex A Table A.2, hand and fingers: maximum permissible quasi-static force 140 N
     transient_factor: 1.0   # [x] Table A.2 allows 2 x for a transient contact; 1 because the palm 8 cm above the desk can be pressed against it (quasi-static)
     stiffness: 75000.0      # [N/m] Annex A.3 body model, hand and fingers: effective spring constant k = 75 N/mm
