@@ -352,6 +352,7 @@ safety:                     # separation monitoring and contact limits near the 
     stale_margin: 0.005     # [m] ... plus the last hand speed above stale_speed_floor x its age (a hand hidden at rest stays put: the arm goes on to it and grasps; the scenes' rest sway is 2 mm) ...
     stale_speed_floor: 0.05 # [m/s] ... measured hand speeds up to this count as rest (the palm velocity's noise; the hidden grasp has 1.9 cm to spare at panda_link7) ...
     max_growth: 0.15        # [m] ... capped at this
+    forget_after: 1.0       # [s] a geometry this old is dropped: the reduced zone, as before any person is seen (the tool at reduced_speed, below the permitted contact speed); held for good, a hand that moved on while the arm hid it kept the arm stopped where it still hid it (exp2 with occlusion: 15 s stops)
   contact:                  # power and force limiting for the last centimetres, ISO/TS 15066 Annex A (hand/fingers)
     contact_distance: 0.2   # [m] the gripper this near the hand's spheres is in the contact zone: the tool at min(reduced_speed, permitted contact speed), only contact faster than that a stop reason; above the gripper's S_p descending at reduced_speed onto a resting hand, 0.11 m (python3 scripts/bench_safety.py: s_p_reduced_approach_m)
     permitted_force: 140.0  # [N] Annex A Table A.2, hand and fingers: maximum permissible quasi-static force 140 N

@@ -59,8 +59,9 @@ def test_no_person_seen_yet_is_the_reduced_zone_and_one_seen_far_away_is_free(ar
     monitor = SeparationMonitor(CFG, arm)
     v = monitor.update(HOME, REST, None, 0.0)
     assert (v.zone, v.tool_speed_limit, v.nearest) == (Zone.REDUCED, S.reduced_speed, "")
-    assert monitor.update(HOME, REST, hand(FAR), 1.0).zone is Zone.REDUCED  # laxer only once clear ...
-    assert monitor.update(HOME, REST, hand(FAR), 1.0 + S.resume_after).zone is Zone.FREE  # ... for resume_after
+    assert monitor.update(HOME, REST, hand(FAR, stamp=1.0), 1.0).zone is Zone.REDUCED  # laxer only once clear ...
+    later = 1.0 + S.resume_after
+    assert monitor.update(HOME, REST, hand(FAR, stamp=later), later).zone is Zone.FREE  # ... for resume_after
 
 
 def test_inside_the_default_separation_is_the_reduced_zone(arm):
@@ -137,13 +138,27 @@ def test_an_old_geometry_is_held_grown_by_the_hand_speed_times_its_age(arm):
     fresh = SeparationMonitor(CFG, arm).update(HOME, REST, hand(ZONE), 0.0)
     young = SeparationMonitor(CFG, arm).update(HOME, REST, hand(ZONE), S.stale_after - 0.01)
     assert young.separation == pytest.approx(fresh.separation)
-    resting = SeparationMonitor(CFG, arm).update(HOME, REST, hand(ZONE, (0.0, S.stale_speed_floor, 0.0)), 5.0)
+    age = S.forget_after - 0.01
+    resting = SeparationMonitor(CFG, arm).update(HOME, REST, hand(ZONE, (0.0, S.stale_speed_floor, 0.0)), age)
     assert resting.zone is Zone.REDUCED, "a hand hidden at rest does not stop the arm"
     assert resting.separation == pytest.approx(fresh.separation - S.stale_margin)
-    slow = SeparationMonitor(CFG, arm).update(HOME, REST, hand(ZONE, (0.0, S.stale_speed_floor + 0.05, 0.0)), 1.0)
-    assert slow.separation == pytest.approx(fresh.separation - S.stale_margin - 0.05)
-    moving = SeparationMonitor(CFG, arm).update(HOME, REST, hand(ZONE, (0.0, 0.5, 0.0)), 1.0)
+    slow = SeparationMonitor(CFG, arm).update(HOME, REST, hand(ZONE, (0.0, S.stale_speed_floor + 0.05, 0.0)), age)
+    assert slow.separation == pytest.approx(fresh.separation - S.stale_margin - 0.05 * age)
+    moving = SeparationMonitor(CFG, arm).update(HOME, REST, hand(ZONE, (0.0, 0.5, 0.0)), age)
     assert moving.separation == pytest.approx(fresh.separation - S.max_growth), "capped"
+
+
+def test_a_hand_unseen_for_forget_after_no_longer_holds_the_arm_stopped(arm):
+    """A hand lost while it moved, its grown geometry around a link: a stop; once it has not been
+    seen for forget_after, the arm may move on at the reduced speed (as before any person)."""
+    monitor = SeparationMonitor(CFG, arm)
+    lost = hand((-0.165 - 0.09 - 0.03 - S.clearance / 2, 0.0, 0.615), (0.0, 0.5, 0.0))  # behind panda_link4
+    assert monitor.update(HOME, REST, lost, S.stale_after + 0.1).zone is Zone.STOP
+    assert monitor.update(HOME, REST, lost, S.forget_after - 0.01).zone is Zone.STOP
+    assert monitor.update(HOME, REST, lost, S.forget_after + 0.01).zone is Zone.STOP  # held until clear ...
+    forgotten = monitor.update(HOME, REST, lost, S.forget_after + 0.01 + S.resume_after)  # ... for resume_after
+    assert forgotten.zone is Zone.REDUCED, forgotten.reason
+    assert forgotten.tool_speed_limit == pytest.approx(S.reduced_speed)
 
 
 def test_a_non_finite_joint_state_time_or_person_is_a_stop(arm):
@@ -174,7 +189,7 @@ def test_descending_at_the_reduced_speed_reaches_the_contact_zone_without_a_stop
     m = SeparationMonitor(CFG, arm)
     tips = TCP[2] - 0.015  # the fingers' capsules reach 1.5 cm below the TCP
     for i, gap in enumerate(np.arange(0.4, 0.0, -0.01)):
-        v = m.update(HOME, dq, hand((TCP[0], 0.0, tips - gap - 0.03)), 0.1 * i)
+        v = m.update(HOME, dq, hand((TCP[0], 0.0, tips - gap - 0.03), stamp=0.1 * i), 0.1 * i)
         assert v.zone is not Zone.STOP, (gap, v.reason)
         if gap > CFG.contact.contact_distance + 0.005:
             assert v.zone is Zone.REDUCED, gap

@@ -623,6 +623,7 @@ class SeparationConfig:
     stale_margin: float
     stale_speed_floor: float
     max_growth: float
+    forget_after: float
 
 
 @dataclasses.dataclass(frozen=True)

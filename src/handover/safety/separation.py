@@ -17,7 +17,8 @@ those. The zones, from the least to the most restrictive:
   that: the handover zone. From here S_p is computed with the hand's MEASURED speed v_h,i. Also
   before any person is seen: the arm only ever reaches for a hand, and a target can come before
   the geometry of the same hand does (a subscription connecting late at start-up), so full
-  speed needs a person seen far away, not one not yet seen.
+  speed needs a person seen far away, not one not yet seen. Likewise once the hand has not been
+  seen for ``forget_after`` (below).
 - CONTACT (the tool at min(reduced_speed, the permitted contact speed)): a gripper capsule
   (hand, fingers) is within ``contact_distance`` of the person. Power and force limiting governs
   the last centimetres: the permitted contact speed is :func:`permitted_contact_speed` for the
@@ -41,7 +42,10 @@ last measured hand speed - ``stale_speed_floor``, at least 0) x its age, at most
 ``max_growth``. A hand that rested when it was last seen (its measured speed no more than the
 noise floor) stays where it was, and the arm goes on reaching it; one that was moving claims
 the space it could have reached. This relies on the camera's view: a hand that starts moving
-while unseen, or gets farther than ``max_growth``, is not covered.
+while unseen, or gets farther than ``max_growth``, is not covered. A geometry older than
+``forget_after`` is dropped, and the arm moves on at the reduced speed, below the permitted
+contact speed: held for good, the grown hand of a person who moved on while the arm hid them
+from the camera kept the arm stopped where it still hid them, until they came back into view.
 
 ``Verdict.separation`` is the smallest d_i over the capsules (but the gripper's in CONTACT,
 whose nearness is intended), the stopping capsule's when stopping; ``nearest``
@@ -116,11 +120,14 @@ class SeparationMonitor:
             return self._verdict(
                 self._hold(Zone.STOP, now), np.inf, np.nan, "", "the joint state or the time is not finite"
             )
-        if person is None:  # no measured hand speed: S_p at the default one
-            s_p = protective_separation(s.human_speed, 0.0, s)
-            return self._verdict(self._hold(Zone.REDUCED, now), np.inf, s_p, "", "no person seen yet")
-        if not all(np.all(np.isfinite(a)) for a in (person.centers, person.radii, person.velocity, person.stamp)):
+        if person is not None and not all(
+            np.all(np.isfinite(a)) for a in (person.centers, person.radii, person.velocity, person.stamp)
+        ):
             return self._verdict(self._hold(Zone.STOP, now), np.inf, np.nan, "", "the person's geometry is not finite")
+        if person is None or now - person.stamp > s.forget_after:  # no measured hand speed: S_p at the default one
+            s_p = protective_separation(s.human_speed, 0.0, s)
+            why = "no person seen yet" if person is None else f"the hand not seen for {now - person.stamp:.2f} s"
+            return self._verdict(self._hold(Zone.REDUCED, now), np.inf, s_p, "", why)
         person, note = self._aged(person, now)
         d, v_r, away, _, stop = self.arm.measure(q, dq, person)
         v_r = np.maximum(v_r, 0.0)
