@@ -124,9 +124,10 @@ class SeparationMonitor:
             np.all(np.isfinite(a)) for a in (person.centers, person.radii, person.velocity, person.stamp)
         ):
             return self._verdict(self._hold(Zone.STOP, now), np.inf, np.nan, "", "the person's geometry is not finite")
-        if person is None or now - person.stamp > s.forget_after:  # no measured hand speed: S_p at the default one
+        age = np.inf if person is None else now - person.stamp
+        if age > s.forget_after:  # no person seen (yet, or for forget_after): S_p at the default hand speed
             s_p = protective_separation(s.human_speed, 0.0, s)
-            why = "no person seen yet" if person is None else f"the hand not seen for {now - person.stamp:.2f} s"
+            why = "no person seen yet" if person is None else f"the hand not seen for {age:.2f} s"
             return self._verdict(self._hold(Zone.REDUCED, now), np.inf, s_p, "", why)
         person, note = self._aged(person, now)
         d, v_r, away, _, stop = self.arm.measure(q, dq, person)
