@@ -3,8 +3,6 @@ waits where the camera sees the hand, and stays there while the hand does not mo
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pytest
 from evaluation_records import small_hand
@@ -19,7 +17,7 @@ from handover.motion.waiting import HandView, least_occluding
 from handover.safety.arm import ArmGeometry
 from handover.safety.person import hand_spheres
 
-ON = config.with_values(BASE, {"motion.clear_view.enabled": True, "fsm.keep_reaching": True})
+ON = config.with_values(BASE, {"motion.clear_view.after_reach": True, "fsm.keep_reaching": True})
 
 
 @pytest.fixture(scope="module")
@@ -101,14 +99,13 @@ def test_without_clear_view_the_arm_stays_over_the_hand(planner):
     assert Event.TARGET_REACHED in loop.events and len(loop.commands) == n
 
 
-def test_a_hold_over_the_hand_moves_to_a_clear_view_and_resumes(planner):
-    """The camera goes quiet as the arm arrives over the hand: the watchdog brakes, then the arm
-    backs off to where it would not hide the hand; with frames back it goes on to the target."""
+def _held_over_the_hand(planner: MotionPlanner, cfg: config.Config):
+    """The camera goes quiet as the arm closes in over the hand at C (grasp mode): run past the
+    watchdog's brake; the Watched loop and the hand's target and view."""
     from test_faults_watchdog import Watched
 
     target, view = _view("C")
     w = Watched(planner)
-    cfg = dataclasses.replace(ON, fsm=BASE.fsm)
     w.loop.policy = make_policy(cfg, planner)
     w.loop.policy.on_state(w.loop.fsm.state)
     w.loop.policy.on_view(view)
@@ -120,6 +117,14 @@ def test_a_hold_over_the_hand_moves_to_a_clear_view_and_resumes(planner):
     n = len(w.loop.commands)
     w.run(BASE.watchdog.frame_timeout + 4.0)
     assert Event.PERCEPTION_STALE in w.loop.events
+    return w, n, target, view
+
+
+def test_a_hold_over_the_hand_moves_to_a_clear_view_and_resumes(planner):
+    """By default (after_reach off): the watchdog brakes, then the arm backs off to where it
+    would not hide the hand; with frames back it goes on to the target."""
+    assert not BASE.motion.clear_view.after_reach and BASE.motion.clear_view.when_held
+    w, n, target, view = _held_over_the_hand(planner, BASE)
     assert len(w.loop.commands) == n + 2, "a brake, then the move to a clear view"
     held = w.loop.sim.state(w.loop.now)[0]
     assert _hidden(planner, view, held) < BASE.motion.clear_view.min_gain
@@ -128,3 +133,11 @@ def test_a_hold_over_the_hand_moves_to_a_clear_view_and_resumes(planner):
     w.run(10.0, until=Event.TARGET_REACHED)
     assert Event.TARGET_REACHED in w.loop.events[w.seen :]
     assert w.checker.violations == [], w.checker.violations
+
+
+def test_without_when_held_a_hold_stays_where_it_braked(planner):
+    cfg = config.with_values(BASE, {"motion.clear_view.when_held": False})
+    w, n, _, view = _held_over_the_hand(planner, cfg)
+    assert len(w.loop.commands) == n + 1, "the brake only"
+    held = w.loop.sim.state(w.loop.now)[0]
+    assert _hidden(planner, view, held) >= BASE.motion.clear_view.min_gain, "the arm still hides the hand"

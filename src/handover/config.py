@@ -357,7 +357,8 @@ class RobotLinkConfig:
 class ClearViewConfig:
     """The occlusion-aware waiting pose of the motion policy: where the camera sees the hand."""
 
-    enabled: bool
+    after_reach: bool
+    when_held: bool
     grow: int
     min_gain: int
 

@@ -36,7 +36,7 @@ class Variant:
     profile: str = _field("thesis", "velocity profile of config motion.profiles", PROFILES)
     rate: float = _field(1.0, "bag playback rate")
     predict: bool = _field(False, "the pose planner aims at the hand predicted ahead")
-    clear_view: bool = _field(False, "the arm waits where the camera sees the hand (keep_reaching, stale holds)")
+    clear_view: bool = _field(False, "after reaching (keep_reaching), the arm waits where the camera sees the hand")
     reactive_thr: float | None = _field(None, "[m] override of perception.target.reactive_thr; none = the config's")
 
     @property

@@ -1,7 +1,8 @@
 """The clear view: where the arm waits near the hand decides whether the camera still sees it.
 
-:class:`ClearView` (``clear_view.enabled``) moves a waiting arm (after target_reached in
-keep_reaching, or once a hold on stale perception has braked) to the standoff around the target
+:class:`ClearView` moves a waiting arm (after target_reached in keep_reaching, with
+``clear_view.after_reach``; once a hold on stale perception has braked, with
+``clear_view.when_held``) to the standoff around the target
 (``occlusion.wait_offsets``) that hides the fewest pixels of the hand's last keypoints, when that
 hides ``clear_view.min_gain`` fewer than staying (:mod:`handover.motion.waiting` scores them).
 While the arm rests clear of a target it reached, a target within ``still`` of that one is the
@@ -44,7 +45,7 @@ class ClearView:
         separation monitor's limit, None for none; required: the standoff is next to the hand);
         True when that move was sent."""
         c = self.cfg
-        if not c.enabled or self.view is None or target is None:
+        if self.view is None or target is None:
             return False
         robot, planner = commander.robot, commander.planner
         here = planner.stop(*commander.current(commander.switch(now))).end

@@ -316,7 +316,8 @@ class MotionPolicy:
             self._go(now, out, Mode.TO_TARGET, self.target)  # perception is back: on to the target
         elif not self._cleared and not self.arm.moving(now):  # braked: maybe the arm itself hides the hand
             self._cleared = True
-            self.clear_view.move(now, out, self.arm, self.target, self.separation.tool_speed)
+            if self.clear_view.cfg.when_held:
+                self.clear_view.move(now, out, self.arm, self.target, self.separation.tool_speed)
         return True
 
     def _check_target(self, now: float, out: Actions) -> None:
@@ -331,8 +332,9 @@ class MotionPolicy:
         out.events.append(Event.TARGET_REACHED)
         if self.keep_reaching:
             self.mode = Mode.NONE
-            if self.clear_view.move(now, out, self.arm, self.target, self.separation.tool_speed):
-                self.clear_view.rested = self.target[:3, 3].copy()
+            view = self.clear_view
+            if view.cfg.after_reach and view.move(now, out, self.arm, self.target, self.separation.tool_speed):
+                view.rested = self.target[:3, 3].copy()
             return
         self.grasp.close(now, out, self.arm)
         self.mode = Mode.GRASPING

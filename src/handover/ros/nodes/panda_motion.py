@@ -20,7 +20,7 @@ for the policy's separation monitor (``safety.separation.enabled``), which tells
 ``protective_stop`` and ``protective_resume``; while someone listens, every tick also publishes
 ``separation_markers`` (a MarkerArray in panda_link0: the person's spheres, S_p around the arm's
 point nearest them, the arm's links coloured by the monitor's zone).
-With ``motion.clear_view.enabled`` it keeps the hand's last ``2d_kps`` and, per frame, the
+With ``motion.clear_view.after_reach`` or ``when_held`` it keeps the hand's last ``2d_kps`` and, per frame, the
 camera they are seen by, for the policy's clear view. With the test-only planner
 faults of ``faults`` switched on, the policy plans through a FlakyPlanner. The strategy's
 replan_thr, the perception watchdog's timeouts, the speed profile's scaling and the clear view's
@@ -110,7 +110,7 @@ class PandaMotionNode:
         # and the occlusion node would then pass those frames through undrawn).
         health.subscribe(topics.DEPTH_INFO, CameraInfo, self.on_frame, queue_size=30)
         self.keypoints: np.ndarray | None = None
-        if m.clear_view.enabled:
+        if m.clear_view.after_reach or m.clear_view.when_held:
             health.subscribe(topics.KEYPOINTS, Keypoints2D, self.on_keypoints, queue_size=5)
         self.timer = health.timer(1.0 / m.tick_rate, self.on_tick)
         tunable = {
