@@ -1,7 +1,10 @@
 """The clear view of issue 9 in the motion policy: in keep_reaching, the arm that reached the hand
-waits where the camera sees the hand, and stays there while the hand does not move."""
+waits where the camera sees the hand, and stays there while the hand does not move; a hold on
+stale perception backs off to such a standoff."""
 
 from __future__ import annotations
+
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pytest
@@ -16,6 +19,9 @@ from handover.motion.policy import make_policy
 from handover.motion.waiting import HandView, least_occluding
 from handover.safety.arm import ArmGeometry
 from handover.safety.person import hand_spheres
+
+if TYPE_CHECKING:  # imported where used: at module level pytest would collect its tests here too
+    from test_faults_watchdog import Watched
 
 ON = config.with_values(BASE, {"motion.clear_view.after_reach": True, "fsm.keep_reaching": True})
 
@@ -99,7 +105,7 @@ def test_without_clear_view_the_arm_stays_over_the_hand(planner):
     assert Event.TARGET_REACHED in loop.events and len(loop.commands) == n
 
 
-def _held_over_the_hand(planner: MotionPlanner, cfg: config.Config):
+def _held_over_the_hand(planner: MotionPlanner, cfg: config.Config) -> tuple[Watched, int, np.ndarray, HandView]:
     """The camera goes quiet as the arm closes in over the hand at C (grasp mode): run past the
     watchdog's brake; the Watched loop and the hand's target and view."""
     from test_faults_watchdog import Watched

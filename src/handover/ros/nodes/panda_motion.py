@@ -20,9 +20,9 @@ for the policy's separation monitor (``safety.separation.enabled``), which tells
 ``protective_stop`` and ``protective_resume``; while someone listens, every tick also publishes
 ``separation_markers`` (a MarkerArray in panda_link0: the person's spheres, S_p around the arm's
 point nearest them, the arm's links coloured by the monitor's zone).
-With ``motion.clear_view.after_reach`` or ``when_held`` it keeps the hand's last ``2d_kps`` and, per frame, the
-camera they are seen by, for the policy's clear view. With the test-only planner
-faults of ``faults`` switched on, the policy plans through a FlakyPlanner. The strategy's
+With ``motion.clear_view.after_reach`` or ``when_held`` it keeps the hand's last ``2d_kps``
+and, per frame, the camera they are seen by, for the policy's clear view. With the test-only
+planner faults of ``faults`` switched on, the policy plans through a FlakyPlanner. The strategy's
 replan_thr, the perception watchdog's timeouts, the speed profile's scaling and the clear view's
 gain are tunable live (dynamic_reconfigure).
 """
