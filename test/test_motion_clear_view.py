@@ -4,6 +4,7 @@ stale perception backs off to such a standoff."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -14,6 +15,7 @@ from test_motion_waiting import ARM, CAMERA, LAB_CAMERA, _hand_at
 
 from handover import config
 from handover.fsm import Event, State
+from handover.motion import clear_view as clear_view_module
 from handover.motion.planner import MotionPlanner
 from handover.motion.policy import make_policy
 from handover.motion.waiting import HandView, least_occluding
@@ -40,9 +42,9 @@ def _view(mark: str) -> tuple[np.ndarray, HandView]:
     return target, HandView(np.array([*ring, centre]), LAB_CAMERA, CAMERA)
 
 
-def _loop(planner: MotionPlanner, view: HandView) -> Loop:
+def _loop(planner: MotionPlanner, view: HandView, clock: Callable[[], float] | None = None) -> Loop:
     loop = Loop(planner, keep_reaching=True)
-    loop.policy = make_policy(ON, planner)
+    loop.policy = make_policy(ON, planner, clock)
     loop.policy.on_state(loop.fsm.state)
     loop.policy.on_view(view)
     loop.run(DT)
@@ -76,6 +78,31 @@ def test_after_reaching_the_arm_waits_where_the_camera_sees_the_hand(planner):
     moved[1, 3] += 0.1
     loop.target(moved)  # the hand moved on: the arm follows
     assert loop.events[-1] == Event.MOTION_STARTED and len(loop.commands) == n + 2
+
+
+def test_the_way_to_a_clear_view_is_planned_once_however_long_the_scoring_takes(planner, monkeypatch):
+    """Scoring the standoffs is not planning: the move is timed from when the scoring is over, so
+    a slow scoring neither makes its plan late (planned again) nor lengthens the next commands' lead."""
+    scored, planned = [0.0], []  # the time the scoring took so far on the policy's clock [s]; the plans
+
+    def slow(*args):
+        scored[0] += 0.1
+        return least_occluding(*args)
+
+    def counted(*args, **kwargs):
+        planned.append(args)
+        return to_joints(*args, **kwargs)
+
+    to_joints = planner.to_joints
+    monkeypatch.setattr(clear_view_module, "least_occluding", slow)
+    monkeypatch.setattr(planner, "to_joints", counted)
+    target, view = _view("C")
+    loop = _loop(planner, view, clock=lambda: loop.now + scored[0])
+    loop.target(target)
+    loop.run(15.0, until=Event.TARGET_REACHED)
+    assert loop.policy.clear_view.rested is not None and scored[0] > 0, "no move to a clear view"
+    assert len(planned) == 1, "the way to the clear view was planned again"
+    assert loop.policy.arm.switch(0.0) == pytest.approx(BASE.motion.timing.command_lead)
 
 
 def test_the_way_to_a_clear_view_keeps_the_tool_speed_limit(planner):

@@ -58,9 +58,10 @@ class ClearView:
         if hidden_here - hidden < c.min_gain:
             return False
         hand = target[:3, 3]
-        try:
+        try:  # timed from now, after the scoring: the lead of the next commands is the planner's
             traj, start = commander.plan(
-                now, lambda q0, v0: commander.planner.to_joints(q0, v0, best, keepout=hand, tool_speed=tool_speed)
+                commander.time(now),
+                lambda q0, v0: commander.planner.to_joints(q0, v0, best, keepout=hand, tool_speed=tool_speed),
             )
         except PlanningError as err:
             out.warnings.append(f"no path to a clear view: {err}")

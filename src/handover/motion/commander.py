@@ -86,6 +86,10 @@ class ArmCommander:
         """A command is still being played (or about to start)."""
         return self._traj is not None and now < self._traj_start + self._traj.duration
 
+    def time(self, now: float) -> float:
+        """The clock now; ``now`` without a clock (planning takes no time there)."""
+        return now if self.clock is None else self.clock()
+
     def switch(self, now: float) -> float:
         """When a command computed at ``now`` takes over (the lead later)."""
         return now + self._lead
@@ -132,7 +136,7 @@ class ArmCommander:
             traj, start = self.plan(now, plan)
         except PlanningError as err:
             if self.moving(now):
-                self.brake(now if self.clock is None else self.clock(), out)
+                self.brake(self.time(now), out)
             return self.refuse(now, out, f"cannot plan {what}: {err}")
         self.send(out, traj, start)
         return True
