@@ -75,7 +75,7 @@ def test_after_reaching_the_arm_waits_where_the_camera_sees_the_hand(planner):
         loop.run(0.2)
     assert len(loop.commands) == n + 1 and loop.events.count(Event.MOTION_STARTED) == 1
     moved = target.copy()
-    moved[1, 3] += 0.1
+    moved[1, 3] += 2 * BASE.motion.target_reached  # under reactive_thr: as soon as from over the hand
     loop.target(moved)  # the hand moved on: the arm follows
     assert loop.events[-1] == Event.MOTION_STARTED and len(loop.commands) == n + 2
 

@@ -6,8 +6,9 @@
 (``occlusion.wait_offsets``) that hides the fewest pixels of the hand's last keypoints, when that
 hides ``clear_view.min_gain`` fewer than staying (:mod:`handover.motion.waiting` scores them).
 While the arm rests clear of a target it reached, a target within ``still`` of that one is the
-hand still where it was (the pose planner's own threshold for a hand that moved), not a reason
-to go back over it.
+hand still where it was, not a reason to go back over it; ``still`` is the tolerance the arm
+keeps over a target (``motion.target_reached``), so that it follows a hand that moves on as
+soon from the standoff as from over the hand.
 """
 
 from __future__ import annotations

@@ -458,7 +458,7 @@ def make_policy(
             m.clear_view,
             cfg.occlusion.wait_offsets,
             ArmModel.from_config(cfg.occlusion),
-            still=cfg.perception.target.reactive_thr,
+            still=m.target_reached,
         ),
         SeparationGuard(monitor),
         keep_reaching=cfg.fsm.keep_reaching,
