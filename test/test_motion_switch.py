@@ -15,6 +15,10 @@
   loaded graph) was refused and the arm stopped, while the policy went on believing it played:
   waiting for the arm to arrive home, it never sent it there again (no ``end``). The joints
   leaving the commanded state now make the policy plan again from them.
+- A command sent ahead of its start replaced the running one in the commander at once: joint
+  states measured before that start were judged against it, and a moving arm under a slow
+  planner (a long lead) looked off its command. The plan made again from the joint states then
+  started where the controller was not, and was refused.
 """
 
 from __future__ import annotations
@@ -295,3 +299,23 @@ def test_joint_states_that_come_late_are_taken_at_their_stamps(planner):
     loop.run(8.0, until=Event.END)
     assert not [w for w in loop.warnings if "off its command" in w]
     assert Event.END in loop.events
+
+
+def test_joints_heard_before_a_replan_starts_are_judged_against_the_command_still_playing(planner):
+    """Planning takes 0.1 s (the lead grows to 0.15 s) and joint states come 50 ms late; the
+    hand moves while the arm goes fast. The replan to B plays without a refusal and reaches B,
+    with no replan from the joint states (the arm looked 0.17 rad off before), and the handover
+    there completes."""
+    loop = LaggingLoop(planner, lag=0.05)
+    loop.policy.arm.clock = lambda: loop.now + 0.1
+    loop.run(0.2)
+    loop.target(A)
+    loop.run(0.8)
+    assert np.max(np.abs(loop.sim.state(loop.now)[1])) > 0.5, "the arm should be moving fast"
+    loop.publish(Event.HAND_MOVED)
+    loop.target(B)
+    loop.run(6.0)
+    assert not [w for w in loop.warnings if "off its command" in w]
+    after = loop.events[loop.events.index(Event.HAND_MOVED) :]
+    assert Event.TARGET_REACHED in after and Event.END in after, "the handover at B did not complete"
+    np.testing.assert_array_equal(loop.policy.target, B)

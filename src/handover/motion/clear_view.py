@@ -59,9 +59,9 @@ class ClearView:
         if hidden_here - hidden < c.min_gain:
             return False
         hand = target[:3, 3]
-        try:  # timed from now, after the scoring: the lead of the next commands is the planner's
+        try:
             traj, start = commander.plan(
-                commander.time(now),
+                now,
                 lambda q0, v0: commander.planner.to_joints(q0, v0, best, keepout=hand, tool_speed=tool_speed),
             )
         except PlanningError as err:

@@ -1,11 +1,13 @@
 """The arm commander: what the arm has been commanded, and how a new command is planned and sent.
 
-:class:`ArmCommander` keeps the command being played (the commanded state, held at its end),
-plans from it and sends, and reports a plan that fails (a log line every time, ``motion_failed``
+:class:`ArmCommander` keeps the commands sent, each in force from its start until the next
+one's as the controller splices them (the commanded state, held at the end of the last), plans
+from them and sends, and reports a plan that fails (a log line every time, ``motion_failed``
 at most once per ``failure_period``).
 
 Every command starts a lead after it is computed, from the state the running command will be in
-then; until that instant the controller keeps playing the running one. The controller splices a
+then; until that instant the controller keeps playing the running one, and the joints heard
+meanwhile are judged against it. The controller splices a
 command in at its stamp, or on arrival if that is later; a command stamped with the time
 planning began would be spliced in where the running command has moved on, a jump in velocity
 that can break the limits (the stop segment brakes while the running command may still
@@ -49,42 +51,51 @@ class ArmCommander:
         self.measured: np.ndarray | None = None  # the last joint positions heard
         self._v: np.ndarray | None = None
         self._stamp = -np.inf
-        self._traj: Trajectory | None = None
-        self._traj_start = 0.0
+        # (start, trajectory) by start: each plays from its start until the next one's, as the
+        # controller splices them; those over before the last joint state heard are dropped
+        self._segments: list[tuple[float, Trajectory]] = []
         self._last_failure = -np.inf
 
     @property
     def robot(self) -> PandaRobot:
         return self.planner.robot
 
-    def on_joint_state(self, q: np.ndarray, v: np.ndarray, now: float) -> None:
-        self.measured, self._v, self._stamp = np.asarray(q, dtype=float), np.asarray(v, dtype=float), now
+    def on_joint_state(self, q: np.ndarray, v: np.ndarray, stamp: float) -> None:
+        """The joints measured at ``stamp``; commands over by then are no longer needed."""
+        self.measured, self._v, self._stamp = np.asarray(q, dtype=float), np.asarray(v, dtype=float), stamp
+        while len(self._segments) > 1 and self._segments[1][0] <= stamp:
+            del self._segments[0]
 
     def current(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        """The commanded joint positions and velocities at ``t`` (what the controller tracks,
-        held at the end of the last command). When nothing commanded is known (before the first
-        command, after an empty stop) the controller is at rest or braking by itself: the
-        measured joints, carried on along that braking to ``t``."""
-        if self._traj is not None:
-            return self._traj.sample(t - self._traj_start)
+        """The commanded joint positions and velocities at ``t``: the command in force then (a
+        command sent ahead of its start leaves the one before it playing until that start),
+        held at the end of the last one. Before any command known (the first, or after an empty
+        stop) the controller is at rest or braking by itself: the measured joints, carried on
+        along that braking to ``t``."""
+        for start, traj in reversed(self._segments):
+            if start <= t:
+                return traj.sample(t - start)
         return self.planner.stop(self.measured, self._v).sample(t - self._stamp)
 
     @property
     def commanded(self) -> bool:
         """What the controller plays is known (a command went out since the last forget)."""
-        return self._traj is not None
+        return bool(self._segments)
 
     def off_command(self) -> float:
-        """How far [rad] the last joint state heard is from the commanded state at its arrival
-        (the largest joint's gap); 0 when nothing commanded is known or heard. A controller
-        that refused a command and stopped leaves the commanded state behind."""
-        if self._traj is None or self.measured is None:
+        """How far [rad] the last joint state heard is from the commanded state at its
+        measurement (the largest joint's gap); 0 when nothing commanded is known or heard. A
+        controller that refused a command and stopped leaves the commanded state behind."""
+        if not self._segments or self.measured is None:
             return 0.0
         return float(np.max(np.abs(self.measured - self.current(self._stamp)[0])))
 
     def moving(self, now: float) -> bool:
         """A command is still being played (or about to start)."""
-        return self._traj is not None and now < self._traj_start + self._traj.duration
+        if not self._segments:
+            return False
+        start, traj = self._segments[-1]
+        return now < start + traj.duration
 
     def time(self, now: float) -> float:
         """The clock now; ``now`` without a clock (planning takes no time there)."""
@@ -95,9 +106,12 @@ class ArmCommander:
         return now + self._lead
 
     def plan(self, now: float, plan: Plan) -> tuple[Trajectory, float]:
-        """``plan`` from the commanded state at the switch time, and that time. The lead follows
-        the planner's speed; a plan that ended after its start is made again once, from a start
-        the longer lead ahead (the running command plays on meanwhile). PlanningError passes."""
+        """``plan`` from the commanded state at the switch time, and that time. Timed from the
+        clock as planning begins, not from ``now`` (what the caller did since is not planning).
+        The lead follows the planner's speed; a plan that ended after its start is made again
+        once, from a start the longer lead ahead (the running command plays on meanwhile).
+        PlanningError passes."""
+        now = self.time(now)
         start = self.switch(now)
         traj = plan(*self.current(start))
         if self.clock is None:
@@ -117,7 +131,7 @@ class ArmCommander:
 
     def send(self, out: Actions, traj: Trajectory, start: float) -> None:
         """Command ``traj`` from ``start`` on."""
-        self._traj, self._traj_start = traj, start
+        self._segments = [seg for seg in self._segments if seg[0] < start] + [(start, traj)]
         out.trajectory, out.start = traj, start
 
     def brake(self, now: float, out: Actions) -> None:
@@ -127,7 +141,7 @@ class ArmCommander:
 
     def forget(self) -> None:
         """What the controller plays is no longer known (an empty command, joint states lost)."""
-        self._traj = None
+        self._segments = []
 
     def move(self, now: float, out: Actions, plan: Plan, what: str) -> bool:
         """Plan and send; True when sent. On failure a moving arm brakes from where the running

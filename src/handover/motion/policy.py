@@ -242,9 +242,11 @@ class MotionPolicy:
 
     def _carry_on(self, now: float, out: Actions) -> None:
         """Joint states are back: go on with what their loss stopped, unless the FSM has moved on
-        since (a new target then plans by itself)."""
+        since (a new target then plans by itself). A motion to the target goes on in TRACKING
+        too (its MOVING not heard yet, or hand_moved): no new target may come while the hand is
+        hidden, and MOVING would then find the arm standing with nothing to reach."""
         mode, self._resume = self._resume, None
-        if mode is Mode.TO_TARGET and self.state in (State.MOVING, State.REACHING):
+        if mode is Mode.TO_TARGET and self.state in (State.TRACKING, State.MOVING, State.REACHING):
             self._go(now, out, Mode.TO_TARGET, self.target)
         elif mode in (Mode.HELD, Mode.GRASPING):
             self.mode = mode  # still waiting for perception / the hand closes on its own
