@@ -239,32 +239,18 @@ def test_a_clock_jump_is_not_a_silent_controller(planner):
     assert w.speeds[-1] < BASE.faults.stop_speed, "the arm did not brake to a stand"
 
 
-def test_the_arm_carries_on_when_joint_states_come_back(planner):
+@pytest.mark.parametrize("hand_moved", [False, True], ids=["moving", "tracking"])
+def test_the_arm_carries_on_when_joint_states_come_back(planner, hand_moved):
     """exp2 N-ball with occlusion: joint states went stale 3 s into the run, the arm stopped,
     and with the hand resting there was no new target: it stood still for 12 s and missed the
-    mark. Back from a stop on stale joint states, the arm must go on to its target by itself."""
+    mark. Back from a stop on stale joint states, the arm must go on to its target by itself;
+    so too in TRACKING (hand_moved while the arm went on, and no target since: the hand hidden),
+    where it used to stand while the FSM waited for it."""
     w = Watched(planner)
     start_moving(w)
-    w.loop.joint_states = False
-    n = len(w.loop.commands)
-    w.run(BASE.motion.joint_state_timeout + 0.1)
-    assert braked(w.loop.commands[n:]), "no stop on stale joint states"
-    w.loop.joint_states = True
-    w.seen = len(w.loop.events)
-    w.run(12.0, until=Event.TARGET_REACHED)
-    assert Event.TARGET_REACHED in w.loop.events[w.seen :], "the arm did not carry on to the target"
-    assert np.linalg.norm(w.loop.tcp_track[-1] - A[:3, 3]) < BASE.motion.target_reached
-    assert w.checker.violations == [], w.checker.violations
-
-
-def test_the_arm_carries_on_in_tracking_when_joint_states_come_back(planner):
-    """hand_moved puts the FSM in TRACKING while the arm goes on to its target; joint states go
-    stale and come back, and no target follows (the hand hidden). The arm must go on to the
-    target by itself rather than stand while the FSM waits for it."""
-    w = Watched(planner)
-    start_moving(w)
-    w.loop.publish(Event.HAND_MOVED)
-    assert w.loop.fsm.state is State.TRACKING
+    if hand_moved:
+        w.loop.publish(Event.HAND_MOVED)
+        assert w.loop.fsm.state is State.TRACKING
     w.loop.joint_states = False
     n = len(w.loop.commands)
     w.run(BASE.motion.joint_state_timeout + 0.1)
