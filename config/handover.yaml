@@ -218,7 +218,7 @@ motion:
     clock_tolerance: 0.02     # [s] franka: the robot's joint-state stamps this far from the local clock (smallest stamp-to-arrival delay) -> clock_offset
     clock_window: 1.0         # [s] joint states arrived this long back whose smallest delay is the offset (a backlog delivered at once is no verdict)
   clear_view:                 # wait where the camera sees the hand (motion/waiting.py; candidates: occlusion.wait_offsets)
-    after_reach: false        # [bool] after target_reached in keep_reaching, move to the standoff hiding the fewest hand pixels
+    after_reach: true         # [bool] after target_reached in keep_reaching, move to the standoff hiding the fewest hand pixels (launch: the reactive strategy's default; the baseline keeps the thesis's wait over the target)
     when_held: true           # [bool] once a hold on stale perception has braked, move to that standoff (the arm may be what hides the hand)
     grow: 15                  # [px] the hand's pixels: its last keypoints' convex hull grown by this
     min_gain: 400             # [px] a standoff is taken only when it hides at least this many hand pixels fewer than staying

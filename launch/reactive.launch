@@ -11,7 +11,7 @@
   <arg name="autostart" default="true" doc="send 'start' once the graph is up"/>
   <arg name="rate" default="1.0" doc="bag playback rate (the timing figures assume 1.0)"/>
   <arg name="predict" default="false" doc="pose_planner aims at the Kalman-filtered hand predicted ahead and bridges short perception gaps"/>
-  <arg name="clear_view" default="false" doc="after reaching (keep_reaching), the arm waits where the camera sees the hand (held on stale perception it does so anyway: motion.clear_view.when_held)"/>
+  <arg name="clear_view" default="$(eval strategy == 'reactive')" doc="after reaching (keep_reaching), the arm waits where the camera sees the hand; default: with the reactive strategy, not with the baseline (the thesis waits over the target). Held on stale perception it does so anyway: motion.clear_view.when_held"/>
   <arg name="reactive_thr" default="config" doc="[m] override of perception.target.reactive_thr (the threshold sweep); config (or empty) = the config's"/>
   <arg name="joint_states" default="/joint_states" doc="where the robot's joint states come from (sim:=false: franka_ros's)"/>
   <arg name="camera" default="none" doc="realsense: the realsense node reads the first RealSense attached (pyrealsense2); none: an external driver or the bag publishes the camera topics"/>

@@ -25,6 +25,8 @@ def test_plan_covers_every_combination_once():
     assert {r.scene for r in exp2} == {"rest15"} and {r.variant.mode for r in exp2} == {"keep_reaching"}
     assert {r.variant.mode for r in runs if r.exp == "exp1"} == {"grasp"}
     assert {r.scene for r in runs if r.exp == "exp3"} == {"rest10"}
+    # the clear view after reaching as reactive.launch has it: the reactive strategy's only
+    assert {(r.variant.strategy, r.variant.clear_view) for r in runs} == {("reactive", True), ("baseline", False)}
 
 
 def test_sweep_is_the_reactive_strategy_at_each_threshold_without_occlusion():
@@ -124,9 +126,11 @@ def test_prediction_is_a_variant_of_the_reactive_strategy_only():
 def test_report_shows_prediction_beside_proposed_and_baseline(tmp_path):
     specs = plan(CFG, ["exp2"], "no", "both", "thesis", 1.0, ("N",), ("ball",), predict="both")
     made = {
-        ("reactive", False): record(tcp=[above(A, 5.0)], commands=[command(1.0, A)]),
+        ("reactive", False): record(tcp=[above(A, 5.0)], commands=[command(1.0, A)], meta={"clear_view": True}),
         ("reactive", True): record(
-            tcp=[above(A, 5.0), above(D, 20.0)], commands=[command(1.0, A), command(11.0, D)], meta={"predict": True}
+            tcp=[above(A, 5.0), above(D, 20.0)],
+            commands=[command(1.0, A), command(11.0, D)],
+            meta={"predict": True, "clear_view": True},
         ),
         ("baseline", False): record(tcp=[], commands=[], meta={"strategy": "baseline"}),
     }
@@ -144,6 +148,7 @@ def test_report_shows_prediction_beside_proposed_and_baseline(tmp_path):
     assert "| exp2 | no | 1/2 | 2/2 | 0/2 |" in text
     assert "| N | ball | 1 | 0 | 2 | 0 | 2 |" in text  # missed: proposed, + prediction, baseline; thesis
     assert "P = proposed + prediction" in text
+    assert "the clear view after reaching (keep_reaching) in the 'proposed', 'proposed + prediction' columns" in text
 
 
 def test_rest5_is_experiment_4_and_reported_without_a_thesis_figure(tmp_path):

@@ -72,13 +72,14 @@ def test_two_bags_through_the_graph_give_records_and_a_cell(tmp_path):
     assert done.returncode == 0, done.stdout + done.stderr
     assert "[2/2]" in done.stdout
     for obj in OBJECTS:
-        record = RunRecord.load(runs / f"exp2_N_{obj}_reactive_clear_thesis_r1.json")
+        record = RunRecord.load(runs / f"exp2_N_{obj}_reactive_cv_clear_thesis_r1.json")
         m = record.meta
-        assert (m.ended, m.variant.mode, m.variant.strategy, m.variant.profile) == (
+        assert (m.ended, m.variant.mode, m.variant.strategy, m.variant.profile, m.variant.clear_view) == (
             "bag_end",
             "keep_reaching",
             "reactive",
             "thesis",
+            True,
         )
         assert m.bag_end - m.bag_start == pytest.approx(DURATION, abs=0.2)
         assert abs(len(record.truth) - DURATION * 30) <= 2  # every frame's ground truth

@@ -1,4 +1,5 @@
-"""Which robot parts the launch files start: ours only in simulation, franka_ros's otherwise.
+"""Which robot parts the launch files start (ours only in simulation, franka_ros's otherwise),
+and the defaults that follow from the arguments.
 
 franka_control.launch sets /robot_description and runs robot_state_publisher on the robot PC;
 a second one of ours, under the same node name, would replace franka's and its URDF.
@@ -78,3 +79,12 @@ def test_the_image_nodes_yield_the_cpu_to_the_arms_command_path():
     assert not any(prefix[n] for n in ("panda_motion", "sim_controller", "fsm", "pose_planner", "timer"))
     same = {n.name: n.launch_prefix for n in launch_config("sim:=true", "perception_nice:=0").nodes}
     assert same["mediapipe"] == "nice -n 0"
+
+
+def test_the_reactive_strategy_waits_in_view_of_the_hand_and_the_baseline_over_it():
+    """After reaching in keep_reaching, the reactive arm waits where the camera sees the hand;
+    the baseline keeps the thesis's wait over the target; the argument overrides either."""
+    key = "/handover/motion/clear_view/after_reach"
+    assert launch_config("strategy:=reactive").params[key].value is True
+    assert launch_config("strategy:=baseline").params[key].value is False
+    assert launch_config("strategy:=reactive", "clear_view:=false").params[key].value is False

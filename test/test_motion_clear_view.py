@@ -124,7 +124,7 @@ def test_the_way_to_a_clear_view_keeps_the_tool_speed_limit(planner):
 
 def test_without_clear_view_the_arm_stays_over_the_hand(planner):
     target, view = _view("C")
-    loop = Loop(planner, keep_reaching=True)
+    loop = Loop(planner, keep_reaching=True, values={"motion.clear_view.after_reach": False})
     loop.policy.on_view(view)
     loop.target(target)
     n = len(loop.commands)
@@ -154,9 +154,9 @@ def _held_over_the_hand(planner: MotionPlanner, cfg: config.Config) -> tuple[Wat
 
 
 def test_a_hold_over_the_hand_moves_to_a_clear_view_and_resumes(planner):
-    """By default (after_reach off): the watchdog brakes, then the arm backs off to where it
-    would not hide the hand; with frames back it goes on to the target."""
-    assert not BASE.motion.clear_view.after_reach and BASE.motion.clear_view.when_held
+    """By default (grasp mode: no clear view after reaching): the watchdog brakes, then the arm
+    backs off to where it would not hide the hand; with frames back it goes on to the target."""
+    assert BASE.motion.clear_view.when_held
     w, n, target, view = _held_over_the_hand(planner, BASE)
     assert len(w.loop.commands) == n + 2, "a brake, then the move to a clear view"
     held = w.loop.sim.state(w.loop.now)[0]

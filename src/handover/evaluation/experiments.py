@@ -84,12 +84,21 @@ def plan(
         e = getattr(cfg.evaluation.experiments, exp)
         if exp == "sweep":
             variants = [
-                Variant(strategy="reactive", mode=e.mode, profile=profile, rate=rate, reactive_thr=thr)
+                Variant(strategy="reactive", mode=e.mode, profile=profile, rate=rate, clear_view=True, reactive_thr=thr)
                 for thr in cfg.evaluation.thresholds
             ]
         else:
+            # the clear view as reactive.launch has it: the reactive strategy's, not the thesis's baseline
             variants = [
-                Variant(strategy=s, occlusion=o, mode=e.mode, profile=profile, rate=rate, predict=p, clear_view=p)
+                Variant(
+                    strategy=s,
+                    occlusion=o,
+                    mode=e.mode,
+                    profile=profile,
+                    rate=rate,
+                    predict=p,
+                    clear_view=s == "reactive",
+                )
                 for o, (s, p) in itertools.product(occ, pairs)
             ]
         for trajectory, obj in itertools.product(trajectories, objects):

@@ -102,20 +102,21 @@ def _row(cell: Cell | None, bag: str) -> BagResult | None:
     return None if cell is None else next((r for r in cell.per_run if r.bag == bag), None)
 
 
-# The variants a report compares, in column order: (strategy, predict, clear view) -> column name, mark.
+# The variants a report compares, in column order: (strategy, predict) -> column name, mark. The
+# clear view after reaching is not a column of its own: a run's name says whether it had it.
 VARIANTS = {
-    ("reactive", False, False): ("proposed", "o"),
-    ("reactive", True, True): ("proposed + prediction", "P"),
-    ("baseline", False, False): ("baseline", "X"),
+    ("reactive", False): ("proposed", "o"),
+    ("reactive", True): ("proposed + prediction", "P"),
+    ("baseline", False): ("baseline", "X"),
 }
 
 
-def _column(v: Variant) -> tuple[str, bool, bool]:
+def _column(v: Variant) -> tuple[str, bool]:
     """The key of VARIANTS a variant's cells go under."""
-    return (v.strategy, v.predict, v.clear_view)
+    return (v.strategy, v.predict)
 
 
-def _pick(cells: list[Cell], exp: str, occlusion: bool) -> dict[tuple[str, bool, bool], Cell]:
+def _pick(cells: list[Cell], exp: str, occlusion: bool) -> dict[tuple[str, bool], Cell]:
     """The cells of one experiment and occlusion setting by variant, in VARIANTS order."""
     here = {_column(c.variant): c for c in cells if (c.exp, c.variant.occlusion) == (exp, occlusion)}
     return {v: here[v] for v in VARIANTS if v in here}
@@ -126,9 +127,7 @@ def _sections(cells: list[Cell]) -> list[tuple[str, bool]]:
     return sorted({(c.exp, c.variant.occlusion) for c in cells if c.exp != "sweep"})
 
 
-def _experiment_section(
-    exp: str, occlusion: bool, cells: list[Cell], variants: list[tuple[str, bool, bool]]
-) -> list[str]:
+def _experiment_section(exp: str, occlusion: bool, cells: list[Cell], variants: list[tuple[str, bool]]) -> list[str]:
     pick = _pick(cells, exp, occlusion)
     if not pick:
         return []
@@ -212,7 +211,7 @@ def _safety(row: Cell | BagResult) -> str:
     )
 
 
-def _safety_summary(cells: list[Cell], variants: list[tuple[str, bool, bool]]) -> list[str]:
+def _safety_summary(cells: list[Cell], variants: list[tuple[str, bool]]) -> list[str]:
     """Per experiment and variant: marks reached beside the safety figures."""
     lines = [
         "## Safety next to the person, beside the poses reached (handover.evaluation.safety)",
@@ -236,7 +235,7 @@ def _safety_summary(cells: list[Cell], variants: list[tuple[str, bool, bool]]) -
     ]
 
 
-def _safety_section(pick: dict[tuple[str, bool, bool], Cell], bags: list[str]) -> list[str]:
+def _safety_section(pick: dict[tuple[str, bool], Cell], bags: list[str]) -> list[str]:
     out = ["safety per run (handover.evaluation.safety)", "", f"| Trajectory | Object | variant | {SAFETY_HEAD} |"]
     out.append("|---" * 8 + "|")
     for bag in bags:
@@ -347,17 +346,20 @@ def write_report(path: Path, cells: list[Cell], records: list, cfg: Config, comm
     walls = [m.wall_seconds for m in metas]
     variants = [v for v in VARIANTS if any(_column(c.variant) == v for c in cells if c.exp != "sweep")]
     names = [VARIANTS[v][0] for v in variants]
-    predict = (
-        "and the clear view on in the 'proposed + prediction' columns, off elsewhere"
-        if ("reactive", True, True) in variants
-        else "off"
-    )
+    predict = "on in the 'proposed + prediction' columns, off elsewhere" if ("reactive", True) in variants else "off"
+    viewed = [
+        n
+        for v, n in zip(variants, names, strict=True)
+        if any(m.variant.clear_view for m in metas if _column(m.variant) == v)
+    ]
+    clear_view = f"in the {', '.join(repr(n) for n in viewed)} columns" if viewed else "nowhere"
     lines = [
         "# Thesis experiments: results",
         "",
         f"Made by `rosrun handover experiments {command}` on {datetime.date.today().isoformat()}: "
         f"{len(records)} runs, playback rate {', '.join(f'{r:g}' for r in rates)}, velocity profile "
-        f"{', '.join(profiles)}, hand-motion prediction {predict}. Runs play on a 2-core machine: "
+        f"{', '.join(profiles)}, hand-motion prediction {predict}, the clear view after reaching (keep_reaching) "
+        f"{clear_view}. Runs play on a 2-core machine: "
         f"1-minute load average at the end of a run {min(loads):.1f}-{max(loads):.1f} "
         f"(median {statistics.median(loads):.1f}).",
         f"A run took {statistics.fmean(walls):.0f} s of wall time on average for {statistics.fmean(played):.0f} s "
