@@ -12,7 +12,7 @@ import pytest
 from handover import config
 from handover.motion.controller import SimulatedController
 from handover.motion.robot import PandaRobot
-from handover.motion.timing import Limits, Trajectory, time_parameterize
+from handover.motion.timing import Limits, Splice, Trajectory, hold, time_parameterize
 
 CFG = config.load().motion
 ROBOT = PandaRobot(CFG)
@@ -34,6 +34,21 @@ def line(step: np.ndarray, duration: float, n: int = 11) -> Trajectory:
     v = np.repeat((step / duration)[None, :], n, axis=0)
     v[[0, -1]] = 0.0
     return Trajectory(np.linspace(0.0, duration, n), HOME + s * step, v, np.zeros((n, 7)))
+
+
+def test_a_trajectory_sent_ahead_leaves_the_running_one_in_force_until_its_start():
+    a, b, c = (hold(HOME + k) for k in (0.1, 0.2, 0.3))
+    played = Splice()
+    played.put(a, 0.0)
+    played.put(b, 2.0)  # ahead of its start
+    assert played.sample(1.9)[0] == pytest.approx(HOME + 0.1)
+    assert played.sample(2.0)[0] == pytest.approx(HOME + 0.2)
+    played.put(c, 1.5)  # replaces b, which had not begun
+    assert played.sample(3.0)[0] == pytest.approx(HOME + 0.3)
+    assert played.sample(1.0)[0] == pytest.approx(HOME + 0.1)
+    played.prune(1.6)  # a is over
+    assert played.sample(1.0) is None
+    assert played.end == 1.5
 
 
 def test_the_planners_trajectories_are_accepted_and_played_to_their_end():

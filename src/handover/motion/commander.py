@@ -1,7 +1,7 @@
 """The arm commander: what the arm has been commanded, and how a new command is planned and sent.
 
-:class:`ArmCommander` keeps the commands sent, each in force from its start until the next
-one's as the controller splices them (the commanded state, held at the end of the last), plans
+:class:`ArmCommander` keeps the commands sent in a :class:`~handover.motion.timing.Splice`,
+the simulated controller's own books (the commanded state, held at the end of the last), plans
 from them and sends, and reports a plan that fails (a log line every time, ``motion_failed``
 at most once per ``failure_period``).
 
@@ -28,7 +28,7 @@ from handover.fsm import Event
 from handover.motion.actions import Actions
 from handover.motion.planner import MotionPlanner, PlanningError
 from handover.motion.robot import PandaRobot
-from handover.motion.timing import Trajectory
+from handover.motion.timing import Splice, Trajectory
 
 Plan = Callable[[np.ndarray, np.ndarray], Trajectory]  # (q, v) at the command's start -> trajectory
 
@@ -51,9 +51,7 @@ class ArmCommander:
         self.measured: np.ndarray | None = None  # the last joint positions heard
         self._v: np.ndarray | None = None
         self._stamp = -np.inf
-        # (start, trajectory) by start: each plays from its start until the next one's, as the
-        # controller splices them; those over before the last joint state heard are dropped
-        self._segments: list[tuple[float, Trajectory]] = []
+        self._sent = Splice()  # those over before the last joint state heard are dropped
         self._last_failure = -np.inf
 
     @property
@@ -63,8 +61,7 @@ class ArmCommander:
     def on_joint_state(self, q: np.ndarray, v: np.ndarray, stamp: float) -> None:
         """The joints measured at ``stamp``; commands over by then are no longer needed."""
         self.measured, self._v, self._stamp = np.asarray(q, dtype=float), np.asarray(v, dtype=float), stamp
-        while len(self._segments) > 1 and self._segments[1][0] <= stamp:
-            del self._segments[0]
+        self._sent.prune(stamp)
 
     def current(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """The commanded joint positions and velocities at ``t``: the command in force then (a
@@ -72,30 +69,24 @@ class ArmCommander:
         held at the end of the last one. Before any command known (the first, or after an empty
         stop) the controller is at rest or braking by itself: the measured joints, carried on
         along that braking to ``t``."""
-        for start, traj in reversed(self._segments):
-            if start <= t:
-                return traj.sample(t - start)
-        return self.planner.stop(self.measured, self._v).sample(t - self._stamp)
+        return self._sent.sample(t) or self.planner.stop(self.measured, self._v).sample(t - self._stamp)
 
     @property
     def commanded(self) -> bool:
         """What the controller plays is known (a command went out since the last forget)."""
-        return bool(self._segments)
+        return bool(self._sent)
 
     def off_command(self) -> float:
         """How far [rad] the last joint state heard is from the commanded state at its
         measurement (the largest joint's gap); 0 when nothing commanded is known or heard. A
         controller that refused a command and stopped leaves the commanded state behind."""
-        if not self._segments or self.measured is None:
+        if not self._sent or self.measured is None:
             return 0.0
         return float(np.max(np.abs(self.measured - self.current(self._stamp)[0])))
 
     def moving(self, now: float) -> bool:
         """A command is still being played (or about to start)."""
-        if not self._segments:
-            return False
-        start, traj = self._segments[-1]
-        return now < start + traj.duration
+        return now < self._sent.end
 
     def time(self, now: float) -> float:
         """The clock now; ``now`` without a clock (planning takes no time there)."""
@@ -131,7 +122,7 @@ class ArmCommander:
 
     def send(self, out: Actions, traj: Trajectory, start: float) -> None:
         """Command ``traj`` from ``start`` on."""
-        self._segments = [seg for seg in self._segments if seg[0] < start] + [(start, traj)]
+        self._sent.put(traj, start)
         out.trajectory, out.start = traj, start
 
     def brake(self, now: float, out: Actions) -> None:
@@ -141,7 +132,7 @@ class ArmCommander:
 
     def forget(self) -> None:
         """What the controller plays is no longer known (an empty command, joint states lost)."""
-        self._segments = []
+        self._sent.clear()
 
     def move(self, now: float, out: Actions, plan: Plan, what: str) -> bool:
         """Plan and send; True when sent. On failure a moving arm brakes from where the running

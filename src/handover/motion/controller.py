@@ -22,7 +22,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from handover.config import MotionConfig
-from handover.motion.timing import Limits, Trajectory, hold, stop_trajectory
+from handover.motion.timing import Limits, Splice, Trajectory, hold, stop_trajectory
 from handover.safety.commands import limit_violations, switch_violations
 
 MODES = ("sim", "franka")
@@ -49,33 +49,27 @@ class SimulatedController:
         self.limits = Limits.from_config(cfg)
         self.robot_limits = Limits(np.asarray(cfg.velocity_limits, float), np.asarray(cfg.acceleration_limits, float))
         self.lower, self.upper = np.asarray(lower, float), np.asarray(upper, float)
-        # (in force from [s], time origin [s], trajectory), in order; the last one started wins
-        self._segments: list[tuple[float, float, Trajectory]] = [
-            (-np.inf, 0.0, hold(np.asarray(cfg.home if q0 is None else q0, dtype=float)))
-        ]
+        self._played = Splice()
+        self._played.put(hold(np.asarray(cfg.home if q0 is None else q0, dtype=float)), -np.inf, 0.0)
         self._finger = cfg.gripper.open_width
         self._finger_goal = cfg.gripper.open_width
         self._finger_time = 0.0
 
     def state(self, now: float) -> tuple[np.ndarray, np.ndarray]:
-        """Arm joint positions and velocities at ``now``."""
-        _, origin, traj = self._segments[self._in_force(now)]
-        return traj.sample(now - origin)
+        """Arm joint positions and velocities at ``now`` (before the stop in force, after time
+        went back, its start)."""
+        return self._played.sample(now) or self._played.sample(self._played.first)
 
     def end_time(self) -> float:
         """When the last trajectory spliced in ends [s] (the arm holds its end after it)."""
-        _, origin, traj = self._segments[-1]
-        return origin + traj.duration
-
-    def _in_force(self, t: float) -> int:
-        return max(i for i, (since, _, _) in enumerate(self._segments) if since <= t or i == 0)
+        return self._played.end
 
     def command(self, traj: Trajectory | None, start: float, now: float) -> str | None:
         """Splice ``traj`` (starting at ``start``, received at ``now``) in, or stop on None.
 
         Returns why a trajectory was refused (the arm then stops), or None when accepted.
         """
-        self._segments = self._segments[self._in_force(now) :]
+        self._played.prune(now)
         if traj is None:
             self._stop(now)
             return None
@@ -90,7 +84,7 @@ class SimulatedController:
             self._stop(now)
             late = f" ({switch - start:.3f} s after its start)" if switch > start else ""
             return "trajectory refused: " + "; ".join(refused) + late
-        self._segments = [seg for seg in self._segments if seg[0] < switch] + [(switch, start, traj)]
+        self._played.put(traj, switch, start)
         return None
 
     def follow(self, points: Trajectory, start: float, now: float, stamped: bool) -> str | None:
@@ -107,7 +101,6 @@ class SimulatedController:
         first = 1 if not stamped and points.times[0] == 0.0 and len(at) > 1 else 0
         future = np.flatnonzero(at[first:] >= switch) + first
         if len(future) == 0:
-            self._segments = self._segments[self._in_force(now) :]
             self._stop(now)
             return f"trajectory refused: all its points lie before now ({switch - at[-1]:.3f} s)"
         i = future[0]
@@ -122,7 +115,8 @@ class SimulatedController:
     def _stop(self, now: float) -> None:
         q, v = self.state(now)
         stop = hold(q) if self.mode == "franka" else stop_trajectory(q, v, self.limits, self.cfg.timing)
-        self._segments = [(now, now, stop)]
+        self._played.clear()
+        self._played.put(stop, now)
 
     def grip(self, width: float, now: float) -> str | None:
         """Move both fingers toward ``width`` [m] (clamped to the hand's range); returns why a

@@ -1,4 +1,4 @@
-"""Time parameterisation (TOPP-RA), the smooth stop, and sampled joint trajectories.
+"""Time parameterisation (TOPP-RA), the smooth stop, sampled joint trajectories and their splicing.
 
 TOPP-RA's ``ParametrizeConstAccel`` is used because its output stays inside the velocity and
 acceleration limits; the default spline parametrizer overshot the acceleration by up to 1.27x
@@ -101,6 +101,55 @@ class Trajectory:
             np.concatenate((self.velocities, other.velocities[1:])),
             np.concatenate((self.accelerations, other.accelerations[1:])),
         )
+
+
+class Splice:
+    """Trajectories in force one after another, as ros_control's joint_trajectory_controller
+    splices them: one put in from ``since`` replaces those in force from ``since`` on and plays,
+    against time from its ``origin``, until the next one's ``since``; the last holds its end.
+
+    Both the simulated controller and the motion node's commander keep their books so, which
+    keeps what the node believes the controller plays faithful to what it plays.
+    """
+
+    def __init__(self) -> None:
+        self._segments: list[tuple[float, float, Trajectory]] = []  # (since, origin, trajectory) by since
+
+    def __bool__(self) -> bool:
+        return bool(self._segments)
+
+    @property
+    def first(self) -> float:
+        """When the earliest trajectory kept comes in force [s] (inf when none is)."""
+        return self._segments[0][0] if self._segments else math.inf
+
+    @property
+    def end(self) -> float:
+        """When the last trajectory ends [s] (-inf when none is kept)."""
+        if not self._segments:
+            return -math.inf
+        _, origin, traj = self._segments[-1]
+        return origin + traj.duration
+
+    def put(self, traj: Trajectory, since: float, origin: float | None = None) -> None:
+        """``traj`` in force from ``since``, timed from ``origin`` (default ``since``)."""
+        origin = since if origin is None else origin
+        self._segments = [seg for seg in self._segments if seg[0] < since] + [(since, origin, traj)]
+
+    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray] | None:
+        """Positions and velocities at ``t`` from the trajectory in force then; None before the first."""
+        for since, origin, traj in reversed(self._segments):
+            if since <= t:
+                return traj.sample(t - origin)
+        return None
+
+    def prune(self, t: float) -> None:
+        """Drop the trajectories over by ``t`` (a later one in force from ``t`` or before)."""
+        while len(self._segments) > 1 and self._segments[1][0] <= t:
+            del self._segments[0]
+
+    def clear(self) -> None:
+        self._segments = []
 
 
 def time_parameterize(path: np.ndarray, limits: Limits, cfg: TimingConfig, tool: ToolSpeed | None = None) -> Trajectory:
