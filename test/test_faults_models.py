@@ -1,4 +1,4 @@
-"""Fault models on real scene frames (issue 8): what each fault does to the stream and the image,
+"""Fault models on real scene frames: what each fault does to the stream and the image,
 judged against the scene's ground truth, and the command checker's refusals."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The perception watchdog (issue 8): whole handovers without ROS, perception cut mid-reach.
+"""The perception watchdog: whole handovers without ROS, perception cut mid-reach.
 
 Runs on the motion tests' loop (strategy + simulated controller + FSM table); every command is
 judged by the command checker, and the stop time is read from the controller's velocities.

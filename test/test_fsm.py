@@ -20,14 +20,14 @@ ALGORITHM_1 = {
     (S.MOVING, E.HAND_MOVED): S.TRACKING,
     (S.MOVING, E.TARGET_REACHED): S.MOVING_DOWN,
     (S.MOVING_DOWN, E.START): S.IDLE,
-    (S.MOVING_DOWN, E.HAND_MOVED): S.TRACKING,  # issue 19: the closing yields to the hand
+    (S.MOVING_DOWN, E.HAND_MOVED): S.TRACKING,  # the closing yields to the hand
 }
 # The package's one edge beyond the thesis: no robot answers -> STOPPED, from anywhere.
 ALGORITHM_1 |= {(state, E.ROBOT_UNAVAILABLE): S.STOPPED for state in State if state is not S.STOPPED}
 ALGORITHM_6 = ALGORITHM_1 | {
     (S.MOVING, E.NEAR_TARGET): S.REACHING,
     (S.REACHING, E.TARGET_REACHED): S.MOVING_DOWN,
-    (S.REACHING, E.HAND_MOVED): S.TRACKING,  # issue 19: the descent yields to the hand
+    (S.REACHING, E.HAND_MOVED): S.TRACKING,  # the descent yields to the hand
 }
 KEEP_REACHING_1 = ALGORITHM_1 | {(S.MOVING, E.TARGET_REACHED): S.TRACKING}
 KEEP_REACHING_6 = ALGORITHM_6 | {

@@ -1,4 +1,4 @@
-"""Regression of the whole graph in keep-reaching mode with occlusion (issue 6): on a rest10 bag
+"""Regression of the whole graph in keep-reaching mode with occlusion: on a rest10 bag
 (15 s at the first mark, 10 s at the others) the reactive strategy reaches every mark; the
 baseline's count is recorded beside it (in the test output and ``keep_reaching.json``).
 

@@ -1,4 +1,4 @@
-"""The clear view of issue 9 in the motion policy: in keep_reaching, the arm that reached the hand
+"""The clear view in the motion policy: in keep_reaching, the arm that reached the hand
 waits where the camera sees the hand, and stays there while the hand does not move; a hold on
 stale perception backs off to such a standoff."""
 

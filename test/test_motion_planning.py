@@ -1,4 +1,4 @@
-"""The MoveIt stand-in's safety rules (issue 5): limits, collisions, the stop, refusals."""
+"""The MoveIt stand-in's safety rules: limits, collisions, the stop, refusals."""
 
 from __future__ import annotations
 

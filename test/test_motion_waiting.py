@@ -1,4 +1,4 @@
-"""The occlusion-aware waiting pose (issue 9): of the candidate configurations the one that
+"""The occlusion-aware waiting pose: of the candidate configurations the one that
 hides fewest hand pixels from the lab camera; candidates around a target from the config."""
 
 from __future__ import annotations

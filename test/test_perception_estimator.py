@@ -1,4 +1,4 @@
-"""The hand/object state estimator (issue 9) and pose_planner's ``predict`` option: smoothing,
+"""The hand/object state estimator and pose_planner's ``predict`` option: smoothing,
 gap bridging, lead prediction, outlier gating, and the planner's events and targets with it."""
 
 from __future__ import annotations

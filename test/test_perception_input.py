@@ -1,4 +1,4 @@
-"""Bad input to the hand detector (issue 4): refused with a PerceptionError, never a blinded detector."""
+"""Bad input to the hand detector: refused with a PerceptionError, never a blinded detector."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""What the perception nodes send each other at 30 Hz (issue 4's latency): the masked depth in
+"""What the perception nodes send each other at 30 Hz, where their latency goes: the masked depth in
 the camera's encoding, the depth segmenter without the colour image, the cube mask of the ROI,
 and a MediaPipe detector warmed up before the first camera frame."""
 

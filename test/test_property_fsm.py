@@ -1,4 +1,4 @@
-"""Property test of the state machine and the motion policies over random event sequences (issue 8).
+"""Property test of the state machine and the motion policies over random event sequences.
 
 Hypothesis drives what the outside world can do to the motion side: the perception and timer
 events (in any order, at any time), targets (reachable or not), time passing, perception and
@@ -43,14 +43,14 @@ SPEC_EDGES = {
     (S.MOVING, E.HAND_MOVED, S.TRACKING),
     (S.MOVING, E.TARGET_REACHED, S.MOVING_DOWN),
     (S.MOVING_DOWN, E.START, S.IDLE),
-    (S.MOVING_DOWN, E.HAND_MOVED, S.TRACKING),  # issue 19: the closing yields to the hand
+    (S.MOVING_DOWN, E.HAND_MOVED, S.TRACKING),  # the closing yields to the hand
 }
 # "advance": what moves a handover on from each state (a hand appears, an object is seen, ...)
 ADVANCE = {S.STOPPED: E.START, S.IDLE: E.HAND_SEEN, S.NO_OBJECT: E.OBJECT_SEEN, S.MOVING_DOWN: E.START}
 REACHING_EDGES = {
     (S.MOVING, E.NEAR_TARGET, S.REACHING),
     (S.REACHING, E.TARGET_REACHED, S.MOVING_DOWN),
-    (S.REACHING, E.HAND_MOVED, S.TRACKING),  # issue 19: the descent yields to the hand
+    (S.REACHING, E.HAND_MOVED, S.TRACKING),  # the descent yields to the hand
 }
 OUTSIDE_EVENTS = [E.START, E.HAND_SEEN, E.HAND_LOST, E.OBJECT_SEEN, E.OBJECT_LOST, E.HAND_MOVED, E.MOVING_AWAY_TO_HOME]
 TARGETS = [A, B, top_down_grasp(np.array([1.6, 0.0, 0.3]), 0.0)]  # the last one is out of reach
