@@ -58,6 +58,21 @@ def test_the_planners_trajectories_are_accepted_and_played_to_their_end():
     np.testing.assert_allclose(sim.state(traj.duration + 0.1)[0], HOME + 0.3)
 
 
+def test_a_clock_gone_back_finds_the_arm_where_its_earliest_command_kept_begins():
+    """A bag that restarts takes the sim clock back before every command kept: the controller
+    reports where the earliest one begins (and takes new commands), never a crash."""
+    sim = controller()
+    first, second, third = move(HOME + 0.3), move(HOME + 0.5, HOME + 0.3), move(HOME, HOME + 0.5)
+    t = 1.0
+    for traj in (first, second, third):
+        assert sim.command(traj, t, t) is None
+        t += traj.duration
+    q, v = sim.state(0.0)  # before all: the books kept the second and the third only
+    np.testing.assert_allclose(q, HOME + 0.3)
+    np.testing.assert_allclose(v, 0.0, atol=1e-12)
+    assert sim.command(move(HOME, q), 0.5, 0.5) is None
+
+
 SPIN_UP = Trajectory(
     np.array([0.0, 0.01]), np.array([HOME, HOME]), np.array([np.zeros(7), np.ones(7)]), np.zeros((2, 7))
 )
